@@ -1,0 +1,11 @@
+// The desk tool's subcommands. Each register_* adds one subcommand to the app; its callback runs
+// the command and stores the process exit code in `rc`.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace tape::hil {
+
+void register_selfcheck(CLI::App& app, int& rc);
+
+}  // namespace tape::hil

@@ -1,0 +1,1 @@
+# hal tests arrive with the CAN bus (issue 6).

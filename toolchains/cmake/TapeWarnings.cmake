@@ -1,0 +1,27 @@
+# Compiler flags shared by every target of the project: strict warnings (errors with TAPE_WERROR),
+# no floating-point contraction so that x86-64 and aarch64 compute the same plans bit for bit,
+# and the sanitizers for the debug-asan preset.
+add_library(tape_flags INTERFACE)
+target_compile_options(tape_flags INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
+  -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
+  -Wmisleading-indentation -Wduplicated-cond -Wlogical-op -Wundef
+  $<$<COMPILE_LANGUAGE:CXX>:-Wsuggest-override>
+  -ffp-contract=off)
+if(TAPE_WERROR)
+  target_compile_options(tape_flags INTERFACE -Werror)
+endif()
+if(TAPE_SANITIZE)
+  target_compile_options(tape_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                              -fno-sanitize-recover=undefined)
+  target_link_options(tape_flags INTERFACE -fsanitize=address,undefined)
+endif()
+if(TAPE_STATIC)
+  target_link_options(tape_flags INTERFACE -static)
+endif()
+
+# Layers that run on the real-time cycle paths are compiled without exceptions: a throw there is a
+# compile error, not a review finding.
+add_library(tape_rt_flags INTERFACE)
+target_link_libraries(tape_rt_flags INTERFACE tape_flags)
+target_compile_options(tape_rt_flags INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions>)
