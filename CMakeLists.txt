@@ -25,6 +25,7 @@ option(TAPE_STATIC "Link executables statically (guest images)" OFF)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/toolchains/cmake)
 include(TapeWarnings)
 include(TapeDependencies)
+include(TapeLayers)
 
 add_subdirectory(rt)
 add_subdirectory(hal)

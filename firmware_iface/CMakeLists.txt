@@ -1,5 +1,3 @@
-# The planner as the flight computer sees it. INTERFACE until its first sources land.
-add_library(tape_fi INTERFACE)
-add_library(tape::fi ALIAS tape_fi)
-target_include_directories(tape_fi INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(tape_fi INTERFACE tape::planner tape::hal tape::rt)
+# firmware_iface: the planner as the flight computer sees it.
+tape_layer(tape_fi ALIAS tape::fi DIR ${CMAKE_CURRENT_SOURCE_DIR}
+           LINKS tape::planner tape::hal tape::rt tape::octomap tape::toml)

@@ -1,9 +1,8 @@
-# Desk tools and the HIL rig. `tape` is the desk tool (its subcommands: one file each in src/).
-add_library(tape_hil STATIC src/selfcheck.cpp)
-add_library(tape::hil ALIAS tape_hil)
+# Desk tools and the HIL rig. The library holds every subcommand (one file each in src/); `tape`
+# is the desk tool's main.
+tape_layer(tape_hil ALIAS tape::hil DIR ${CMAKE_CURRENT_SOURCE_DIR}
+           LINKS tape::fi tape::planner tape::hal tape::rt tape::cli11 tape::json)
 target_include_directories(tape_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(tape_hil PUBLIC tape::fi tape::planner tape::hal tape::rt tape::cli11 tape::json
-                      PRIVATE tape_flags)
 
 # The desk tool counts its own heap allocations (heap_allocations_after_init), so it links the hooks.
 add_executable(tape src/main.cpp $<TARGET_OBJECTS:tape_alloc_hooks>)

@@ -1,6 +1,2 @@
-# The TAPE algorithms. Pure: links rt and Eigen only (no OctoMap, no I/O). INTERFACE until the map
-# and the TSP land (issue 3).
-add_library(tape_planner INTERFACE)
-add_library(tape::planner ALIAS tape_planner)
-target_include_directories(tape_planner INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(tape_planner INTERFACE tape::rt tape::eigen)
+# planner: the TAPE algorithms. Pure: rt and Eigen only (no OctoMap, no I/O, no threads).
+tape_layer(tape_planner ALIAS tape::planner DIR ${CMAKE_CURRENT_SOURCE_DIR} LINKS tape::rt tape::eigen RT)

@@ -1,0 +1,25 @@
+# tape_layer(NAME tape_x ALIAS tape::x DIR <dir> LINKS <public deps> [PRIVATE_LINKS …] [RT])
+# One library target per layer: STATIC over every .cpp under <dir>/src (globbed, so adding a file
+# needs no CMake edit), INTERFACE while the layer has no sources yet. Headers live in
+# <dir>/include/tape/<layer>/, and only targets linking this one see them: that is what stops a
+# lower layer from including a higher one. RT layers are compiled without exceptions.
+function(tape_layer name)
+  cmake_parse_arguments(L "RT" "ALIAS;DIR" "LINKS;PRIVATE_LINKS" ${ARGN})
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${L_DIR}/src/*.cpp ${L_DIR}/src/*.c)
+  list(FILTER srcs EXCLUDE REGEX "/main\\.cpp$|/tools/")
+  if(srcs)
+    add_library(${name} STATIC ${srcs})
+    target_include_directories(${name} PUBLIC ${L_DIR}/include)
+    target_link_libraries(${name} PUBLIC ${L_LINKS} PRIVATE ${L_PRIVATE_LINKS})
+    if(L_RT)
+      target_link_libraries(${name} PRIVATE tape_rt_flags)
+    else()
+      target_link_libraries(${name} PRIVATE tape_flags)
+    endif()
+  else()
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${L_DIR}/include)
+    target_link_libraries(${name} INTERFACE ${L_LINKS})
+  endif()
+  add_library(${L_ALIAS} ALIAS ${name})
+endfunction()
