@@ -1,5 +1,5 @@
-// The guard's side of the allocation counters. The counters themselves live in alloc_hooks.cpp
-// (rt/hooks/alloc_hooks.cpp, the tape_alloc_hooks target), reached through weak symbols: without the hooks every count is
+// The guard's side of the allocation counters. The counters live in rt/hooks/alloc_hooks.cpp (the
+// tape_alloc_hooks target) and are reached through weak symbols: without the hooks every count is
 // zero and alloc_hooks_linked() says so.
 #include "tape/rt/alloc_guard.h"
 
