@@ -1,1 +1,1 @@
-# planner tests arrive with the planner (issues 3 and 4).
+tape_test(test_planner_map SOURCES test_map.cpp LIBS tape::planner)
