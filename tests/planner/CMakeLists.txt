@@ -1,1 +1,2 @@
 tape_test(test_planner_map SOURCES test_map.cpp LIBS tape::planner)
+tape_test(test_planner_frontier SOURCES test_frontier.cpp LIBS tape::planner)

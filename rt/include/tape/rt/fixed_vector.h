@@ -138,11 +138,12 @@ class FixedVector {
   std::uint32_t overflows_ = 0;
 };
 
-// A vector of trivially copyable T whose storage is handed in once (from a MemoryPlan carve).
+// A vector of plain values (trivially destructible, copy-assignable: numbers, PODs, Eigen
+// fixed-size vectors) whose storage is handed in once (from a MemoryPlan carve).
 template <typename T>
 class BoundedVector {
-  static_assert(std::is_trivially_copyable_v<T> && std::is_trivially_destructible_v<T>,
-                "BoundedVector holds plain data");
+  static_assert(std::is_trivially_destructible_v<T> && std::is_copy_assignable_v<T>,
+                "BoundedVector holds plain values");
 
  public:
   using value_type = T;
@@ -217,7 +218,7 @@ class BoundedVector {
       ++overflows_;
       n = cap_;
     }
-    if (n) std::memmove(data_, src.data(), n * sizeof(T));
+    for (std::size_t i = 0; i < n; ++i) data_[i] = src[i];  // src may not alias this vector
     size_ = n;
   }
 

@@ -1,0 +1,247 @@
+#include "tape/planner/frontier.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tape::planner {
+
+namespace {
+
+Vec3 lateral_axis(const Vec3& forward, const Vec3& up) { return up.cross(forward).normalized(); }
+
+}  // namespace
+
+bool EntranceFrustum::contains(const Vec3& p) const {
+  if (!enabled) return false;
+  const Vec3 d = p - center;
+  const double behind = -d.dot(forward);  // distance behind the near plane
+  if (behind < 0.0) return false;
+  const double grow = (apex_distance + behind) / apex_distance;
+  const Vec3 side = lateral_axis(forward, up);
+  return std::abs(d.dot(side)) <= half_width * grow && std::abs(d.dot(up)) <= half_height * grow;
+}
+
+EntranceFrustum EntranceFrustum::from_map(const PlannerMap& map, const Vec3& entrance,
+                                          const Vec3& forward_in, double reach) {
+  EntranceFrustum f;
+  const GridGeometry& g = map.grid();
+  const Vec3 forward = forward_in.normalized();
+  Vec3 up = Vec3::UnitZ() - Vec3::UnitZ().dot(forward) * forward;
+  if (up.norm() < 1e-6) up = Vec3::UnitX() - Vec3::UnitX().dot(forward) * forward;
+  up.normalize();
+  const Vec3 side = lateral_axis(forward, up);
+  // 1. The slice: occupied voxels within half a voxel of the plane through `entrance`.
+  double lo_s = INFINITY, hi_s = -INFINITY, lo_u = INFINITY, hi_u = -INFINITY;
+  const int r = static_cast<int>(std::ceil(reach / g.resolution));
+  int cx, cy, cz;
+  g.voxel_of(entrance, &cx, &cy, &cz);
+  auto for_each_occupied = [&](auto&& fn) {
+    for (int z = std::max(0, cz - r); z < std::min(g.nz, cz + r + 1); ++z)
+      for (int y = std::max(0, cy - r); y < std::min(g.ny, cy + r + 1); ++y)
+        for (int x = std::max(0, cx - r); x < std::min(g.nx, cx + r + 1); ++x)
+          if (map.state(g.index(x, y, z)) == Occupancy::kOccupied) fn(g.center(x, y, z));
+  };
+  for_each_occupied([&](const Vec3& c) {
+    const Vec3 d = c - entrance;
+    if (std::abs(d.dot(forward)) > 0.5 * g.resolution) return;
+    lo_s = std::min(lo_s, d.dot(side));
+    hi_s = std::max(hi_s, d.dot(side));
+    lo_u = std::min(lo_u, d.dot(up));
+    hi_u = std::max(hi_u, d.dot(up));
+  });
+  if (!(hi_s > lo_s) || !(hi_u > lo_u)) return f;
+  f.enabled = true;
+  f.forward = forward;
+  f.up = up;
+  f.center = entrance + 0.5 * (lo_s + hi_s) * side + 0.5 * (lo_u + hi_u) * up;
+  f.half_width = 0.5 * (hi_s - lo_s);
+  f.half_height = 0.5 * (hi_u - lo_u);
+  // 2. The apex distance: as large as possible (the narrowest frustum) while every occupied voxel
+  // behind the slice stays inside: |lateral| <= half * (d + behind) / d  <=>  d <= behind * half /
+  // (|lateral| - half) when |lateral| > half.
+  double d = reach;
+  for_each_occupied([&](const Vec3& c) {
+    const Vec3 v = c - f.center;
+    const double behind = -v.dot(forward);
+    if (behind <= 0.5 * g.resolution) return;
+    const double ls = std::abs(v.dot(side)), lu = std::abs(v.dot(up));
+    if (ls > f.half_width) d = std::min(d, behind * f.half_width / (ls - f.half_width));
+    if (lu > f.half_height) d = std::min(d, behind * f.half_height / (lu - f.half_height));
+  });
+  f.apex_distance = std::max(d, g.resolution);
+  return f;
+}
+
+bool FrontierFilters::filtered(const Vec3& p) const {
+  if (entrance.contains(p)) return true;
+  for (const Aabb& b : no_go)
+    if (b.contains(p)) return true;
+  return false;
+}
+
+void FrontierProcessor::plan(rt::MemoryPlan& plan, const FrontierLimits& l) {
+  plan.add<std::uint32_t>("frontier.collected", l.max_frontier_voxels);
+  plan.add<std::uint32_t>("frontier.order", l.max_frontier_voxels);
+  plan.add<Cluster>("frontier.clusters", l.max_clusters);
+  // Splitting can multiply candidates; bound them by the voxel capacity / the minimum size.
+  plan.add<Cluster>("frontier.candidates", l.max_frontier_voxels / std::max<std::size_t>(1, l.min_cluster_voxels) + 1);
+  plan.add<Range>("frontier.split_stack", 64);
+}
+
+bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
+  limits_ = l;
+  const std::size_t ncand = l.max_frontier_voxels / std::max<std::size_t>(1, l.min_cluster_voxels) + 1;
+  auto* col = carver.take<std::uint32_t>("frontier.collected", l.max_frontier_voxels);
+  auto* ord = carver.take<std::uint32_t>("frontier.order", l.max_frontier_voxels);
+  auto* cl = carver.take<Cluster>("frontier.clusters", l.max_clusters);
+  auto* ca = carver.take<Cluster>("frontier.candidates", ncand);
+  auto* st = carver.take<Range>("frontier.split_stack", 64);
+  if (!carver.ok()) return false;
+  collected_.init(col, l.max_frontier_voxels);
+  order_.init(ord, l.max_frontier_voxels);
+  clusters_.init(cl, l.max_clusters);
+  candidates_.init(ca, ncand);
+  stack_.init(st, 64);
+  return true;
+}
+
+void FrontierProcessor::finish_cluster(PlannerMap& map, Cluster& c) {
+  const GridGeometry& g = map.grid();
+  Vec3 sum = Vec3::Zero();
+  c.box.lo = Vec3::Constant(INFINITY);
+  c.box.hi = Vec3::Constant(-INFINITY);
+  for (std::uint32_t k = 0; k < c.count; ++k) {
+    const Vec3 p = g.center(order_[c.first + k]);
+    sum += p;
+    c.box.lo = c.box.lo.cwiseMin(p);
+    c.box.hi = c.box.hi.cwiseMax(p);
+  }
+  c.centroid = sum / static_cast<double>(c.count);
+  double best = INFINITY;
+  for (std::uint32_t k = 0; k < c.count; ++k) {
+    const Vec3 p = g.center(order_[c.first + k]);
+    const double d = (p - c.centroid).squaredNorm();
+    if (d < best) {
+      best = d;
+      c.mc = p;
+    }
+  }
+  c.has_viewpoint = map.nearest_xi(c.mc, limits_.viewpoint_search_radius, true, &c.viewpoint);
+}
+
+void FrontierProcessor::split_and_emit(PlannerMap& map, std::uint32_t first, std::uint32_t count) {
+  const GridGeometry& g = map.grid();
+  stack_.clear();
+  stack_.push_back({first, count});
+  while (!stack_.empty()) {
+    const Range r = stack_.back();
+    stack_.pop_back();
+    Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY), sum = Vec3::Zero();
+    for (std::uint32_t k = 0; k < r.count; ++k) {
+      const Vec3 p = g.center(order_[r.first + k]);
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+      sum += p;
+    }
+    const Vec3 ext = hi - lo;
+    int axis;
+    const double longest = ext.maxCoeff(&axis);
+    const bool too_big = r.count > limits_.max_cluster_voxels || longest > limits_.max_cluster_extent;
+    if (too_big && r.count >= 2 && stack_.size() + 2 <= stack_.capacity()) {
+      // Cut at the mean along the longest axis; both halves are non-empty because the extent > 0.
+      const double cut = sum[axis] / static_cast<double>(r.count);
+      std::uint32_t* b = order_.data() + r.first;
+      std::uint32_t* m = std::partition(b, b + r.count, [&](std::uint32_t i) { return g.center(i)[axis] < cut; });
+      const auto left = static_cast<std::uint32_t>(m - b);
+      if (left > 0 && left < r.count) {
+        ++stats_.splits;
+        stack_.push_back({r.first + left, r.count - left});
+        stack_.push_back({r.first, left});
+        continue;
+      }
+    }
+    if (r.count < limits_.min_cluster_voxels) {
+      ++stats_.small_ignored;
+      continue;
+    }
+    Cluster c;
+    c.first = r.first;
+    c.count = r.count;
+    if (!candidates_.push_back(c)) ++stats_.dropped;
+  }
+}
+
+const FrontierStats& FrontierProcessor::process(PlannerMap& map, const FrontierFilters& filters) {
+  const GridGeometry& g = map.grid();
+  stats_ = FrontierStats{};
+  collected_.clear();
+  order_.clear();
+  clusters_.clear();
+  candidates_.clear();
+
+  // 1-2. Extract and filter: only the blocks that hold frontier voxels are visited.
+  for (std::size_t k = 0; k < map.frontier_block_count(); ++k) {
+    int lo[3], hi[3];
+    map.block_bounds(map.frontier_block(k), lo, hi);
+    for (int z = lo[2]; z < hi[2]; ++z)
+      for (int y = lo[1]; y < hi[1]; ++y)
+        for (int x = lo[0]; x < hi[0]; ++x) {
+          const std::uint32_t i = g.index(x, y, z);
+          if (!map.is_frontier(i)) continue;
+          if (filters.filtered(g.center(x, y, z))) {
+            ++stats_.filtered;
+            continue;
+          }
+          if (!collected_.push_back(i)) {
+            ++stats_.overflowed;
+            continue;
+          }
+          map.set_mark(i, true);
+        }
+  }
+  stats_.frontier_voxels = static_cast<std::uint32_t>(collected_.size());
+
+  // 6. Cluster: 26-connected components among the collected (marked) voxels, breadth first; the
+  // BFS queue is the output array itself. Marks are cleared as voxels join a component.
+  for (std::uint32_t seed : collected_) {
+    if (!map.marked(seed)) continue;
+    const auto first = static_cast<std::uint32_t>(order_.size());
+    map.set_mark(seed, false);
+    order_.push_back(seed);
+    for (std::size_t head = first; head < order_.size(); ++head) {
+      int x, y, z;
+      g.coords(order_[head], &x, &y, &z);
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            if (!g.in_bounds(x + dx, y + dy, z + dz)) continue;
+            const std::uint32_t j = g.index(x + dx, y + dy, z + dz);
+            if (!map.marked(j)) continue;
+            map.set_mark(j, false);
+            order_.push_back(j);  // cannot overflow: order_ and collected_ have the same capacity
+          }
+    }
+    ++stats_.components;
+    split_and_emit(map, first, static_cast<std::uint32_t>(order_.size()) - first);
+  }
+
+  // Capacity: keep the largest clusters (ties by position in the voxel order, deterministic).
+  if (candidates_.size() > clusters_.capacity()) {
+    // std::sort, not stable_sort: stable_sort may take a heap buffer. `first` breaks ties.
+    std::sort(candidates_.begin(), candidates_.end(), [](const Cluster& a, const Cluster& b) {
+      return a.count != b.count ? a.count > b.count : a.first < b.first;
+    });
+    stats_.dropped += static_cast<std::uint32_t>(candidates_.size() - clusters_.capacity());
+    candidates_.resize(clusters_.capacity());
+  }
+  // 7. Represent.
+  for (Cluster& c : candidates_) {
+    finish_cluster(map, c);
+    if (!c.has_viewpoint) ++stats_.without_viewpoint;
+    clusters_.push_back(c);
+  }
+  stats_.clusters = static_cast<std::uint32_t>(clusters_.size());
+  return stats_;
+}
+
+}  // namespace tape::planner
