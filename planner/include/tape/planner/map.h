@@ -104,6 +104,10 @@ class PlannerMap {
   static constexpr int kBlockShift = 3;  // 8³-voxel blocks index the frontiers
   static constexpr int kMaxBallOffsets = 4096;
 
+  PlannerMap() = default;
+  PlannerMap(const PlannerMap&) = delete;  // the views refer to this object
+  PlannerMap& operator=(const PlannerMap&) = delete;
+
   // Declares the map's memory for these limits (check_limits(l).ok must hold).
   static void plan(rt::MemoryPlan& plan, const MapLimits& l);
   // Binds the carved memory and sets every voxel unknown. O(voxels). False if carving failed.
