@@ -1,1 +1,1 @@
-# firmware_iface tests arrive with the DroneCAN stack and tape-fc (issues 6 and 7).
+tape_test(test_fi_octomap_ingest SOURCES test_octomap_ingest.cpp LIBS tape::fi)

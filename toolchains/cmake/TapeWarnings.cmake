@@ -1,10 +1,11 @@
-# Compiler flags shared by every target of the project: strict warnings (errors with TAPE_WERROR),
+# Compiler flags shared by every target of the project: strict warnings (errors with TAPE_WERROR;
+# -Wnull-dereference is left out: GCC 12 raises it inside libstdc++'s stream buffers at -O3),
 # no floating-point contraction so that x86-64 and aarch64 compute the same plans bit for bit,
 # and the sanitizers for the debug-asan preset.
 add_library(tape_flags INTERFACE)
 target_compile_options(tape_flags INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
+  -Woverloaded-virtual -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
   -Wmisleading-indentation -Wduplicated-cond -Wlogical-op -Wundef
   $<$<COMPILE_LANGUAGE:CXX>:-Wsuggest-override>
   -ffp-contract=off)
