@@ -77,6 +77,9 @@ void PlannerMap::plan(rt::MemoryPlan& plan, const MapLimits& l) {
   plan.add<std::uint16_t>("map.block_frontiers", blocks);
   plan.add<std::uint32_t>("map.block_slot", blocks);
   plan.add<std::uint32_t>("map.active_blocks", blocks);
+  plan.add<std::uint16_t>("map.block_size", blocks);
+  plan.add<std::uint16_t>("map.block_free", blocks);
+  plan.add<std::uint16_t>("map.block_xi", blocks);
 }
 
 bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
@@ -98,6 +101,9 @@ bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
   block_frontiers_ = carver.take<std::uint16_t>("map.block_frontiers", blocks);
   block_slot_ = carver.take<std::uint32_t>("map.block_slot", blocks);
   std::uint32_t* active = carver.take<std::uint32_t>("map.active_blocks", blocks);
+  block_size_ = carver.take<std::uint16_t>("map.block_size", blocks);
+  block_count_[0] = carver.take<std::uint16_t>("map.block_free", blocks);
+  block_count_[1] = carver.take<std::uint16_t>("map.block_xi", blocks);
   if (!carver.ok()) return false;
   active_blocks_.init(active, blocks);
 
@@ -115,7 +121,14 @@ bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
   // Everything starts unknown: every ball is full of non-free voxels.
   std::memset(cell_, 0, n);
   for (std::size_t i = 0; i < n; ++i) blocked_[i] = static_cast<std::uint16_t>(ball_n_);
-  for (std::size_t b = 0; b < blocks; ++b) block_slot_[b] = UINT32_MAX;
+  for (std::size_t b = 0; b < blocks; ++b) {
+    block_slot_[b] = UINT32_MAX;
+    block_count_[0][b] = 0;
+    block_count_[1][b] = 0;
+    int lo[3], hi[3];
+    block_bounds(static_cast<std::uint32_t>(b), lo, hi);
+    block_size_[b] = static_cast<std::uint16_t>((hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]));
+  }
   stats_ = MapStats{};
   return true;
 }
@@ -202,6 +215,8 @@ void PlannerMap::change_blocked_count(int x, int y, int z, int delta) {
     const bool was = (cell_[j] & kXiBit) != 0;
     if (xi != was) {
       cell_[j] = static_cast<std::uint8_t>(xi ? (cell_[j] | kXiBit) : (cell_[j] & ~kXiBit));
+      std::uint16_t& bc = block_count_[1][block_of(ax, ay, az)];
+      bc = static_cast<std::uint16_t>(xi ? bc + 1 : bc - 1);
       if (xi) {
         ++stats_.xi_voxels;
       } else {
@@ -229,7 +244,11 @@ bool PlannerMap::set(int x, int y, int z, Occupancy s) {
   if (s == Occupancy::kFree) ++stats_.free_voxels;
   if (s == Occupancy::kOccupied) ++stats_.occupied_voxels;
   const bool was_free = old == Occupancy::kFree, now_free = s == Occupancy::kFree;
-  if (was_free != now_free) change_blocked_count(x, y, z, now_free ? -1 : +1);
+  if (was_free != now_free) {
+    std::uint16_t& bc = block_count_[0][block_of(x, y, z)];
+    bc = static_cast<std::uint16_t>(now_free ? bc + 1 : bc - 1);
+    change_blocked_count(x, y, z, now_free ? -1 : +1);
+  }
   refresh_frontier(i, x, y, z);
   for (const auto& d : kFace) {
     const int ax = x + d[0], ay = y + d[1], az = z + d[2];

@@ -207,6 +207,12 @@ TEST(PlannerMap, SegmentQueriesAgreeWithDenseSampling) {
     }
   }
   EXPECT_GT(blocked, 500) << "the test world must block a good share of the segments";
+  // Degenerate segments are point checks.
+  const Vec3 in_box(4, 4, 4);
+  f.fill(in_box - Vec3::Constant(0.2), in_box + Vec3::Constant(0.2), Occupancy::kOccupied);
+  EXPECT_FALSE(f.map.obstacles().segment_free(in_box, in_box));
+  EXPECT_FALSE(f.map.obstacles().segment_free(in_box, in_box + Vec3::Constant(1e-9)));
+  EXPECT_TRUE(f.map.obstacles().segment_free(Vec3(1, 1, 1), Vec3(1, 1, 1)));
 }
 
 TEST(PlannerMap, TrianglesAreBlockedByObstaclesThickerThanHalfAVoxel) {

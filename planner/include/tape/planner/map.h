@@ -14,9 +14,10 @@
 // Queries (3D DDA, Amanatides & Woo) go through two CollisionSpace views: obstacles() treats every
 // non-free voxel as blocked (what the tether can rest against; unknown space may be rock), xi()
 // treats every voxel outside Ξ^E as blocked (where the drone may fly). Segment checks cost
-// O(length / resolution); triangle checks O(area / resolution²).
+// O(length / resolution) and skip 8³ blocks that are wholly free in the view in one step;
+// triangle checks are a fan of segments, O(area / resolution²).
 //
-// Memory: 3 bytes per voxel (state byte + 16-bit ball count) + 8 bytes per 8³ block, carved from
+// Memory: 3 bytes per voxel (state byte + 16-bit ball count) + 18 bytes per 8³ block, carved from
 // the memory plan. A 100 × 60 × 40 m volume at 0.25 m is 15.4 M voxels: 46 MB.
 #pragma once
 
@@ -161,8 +162,8 @@ class PlannerMap {
 
   class View : public CollisionSpace {
    public:
-    View(const PlannerMap& m, std::uint8_t free_mask, std::uint8_t free_value)
-        : m_(m), mask_(free_mask), value_(free_value) {}
+    View(const PlannerMap& m, std::uint8_t free_mask, std::uint8_t free_value, int counter)
+        : m_(m), mask_(free_mask), value_(free_value), counter_(counter) {}
     bool point_free(const Vec3& p) const override;
     bool segment_free(const Vec3& a, const Vec3& b) const override;
     bool first_blocked(const Vec3& a, const Vec3& b, Vec3* free_end, Vec3* blocked) const override;
@@ -174,8 +175,13 @@ class PlannerMap {
     bool free_cell(int x, int y, int z) const {
       return m_.grid_.in_bounds(x, y, z) && (m_.cell_[m_.grid_.index(x, y, z)] & mask_) == value_;
     }
+    // Every voxel of 8³ block (bx, by, bz) is free in this view (and inside V).
+    bool free_block(int bx, int by, int bz) const;
+    template <typename Visit>
+    bool walk(const Vec3& a, const Vec3& b, Visit&& visit) const;
     const PlannerMap& m_;
     std::uint8_t mask_, value_;
+    int counter_;  // which of the map's per-block counts says "all free": 0 free, 1 Ξ^E
   };
 
   void change_blocked_count(int x, int y, int z, int delta);
@@ -191,14 +197,18 @@ class PlannerMap {
   std::uint8_t* cell_ = nullptr;
   std::uint16_t* blocked_ = nullptr;  // non-free voxels (or outside V) in the robot ball
   std::uint16_t* block_frontiers_ = nullptr;
+  // Per 8³ block: voxels inside V, free voxels, Ξ^E voxels. A block whose free (Ξ^E) count equals
+  // its size is skipped whole by the segment walks of the obstacle (Ξ^E) view.
+  std::uint16_t* block_size_ = nullptr;
+  std::uint16_t* block_count_[2] = {nullptr, nullptr};
   std::uint32_t* block_slot_ = nullptr;  // position in active_blocks_, or UINT32_MAX
   rt::BoundedVector<std::uint32_t> active_blocks_;
   int bnx_ = 0, bny_ = 0, bnz_ = 0;
   std::int16_t ball_[kMaxBallOffsets][3]{};
   int ball_n_ = 0;
   MapStats stats_{};
-  View obstacle_view_{*this, kStateMask, static_cast<std::uint8_t>(Occupancy::kFree)};
-  View xi_view_{*this, kXiBit, kXiBit};
+  View obstacle_view_{*this, kStateMask, static_cast<std::uint8_t>(Occupancy::kFree), 0};
+  View xi_view_{*this, kXiBit, kXiBit, 1};
 };
 
 }  // namespace tape::planner
