@@ -108,6 +108,7 @@ bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
   active_blocks_.init(active, blocks);
 
   const int r = ball_radius_voxels(l);
+  ball_r_ = r;
   ball_n_ = 0;
   for (int z = -r; z <= r; ++z)
     for (int y = -r; y <= r; ++y)
@@ -116,6 +117,7 @@ bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
           ball_[ball_n_][0] = static_cast<std::int16_t>(x);
           ball_[ball_n_][1] = static_cast<std::int16_t>(y);
           ball_[ball_n_][2] = static_cast<std::int16_t>(z);
+          ball_linear_[ball_n_] = x + d.nx * (y + d.ny * z);
           ++ball_n_;
         }
   // Everything starts unknown: every ball is full of non-free voxels.
@@ -204,26 +206,45 @@ void PlannerMap::refresh_frontier(std::uint32_t i, int x, int y, int z) {
   set_frontier(i, x, y, z, f);
 }
 
+void PlannerMap::xi_changed(int x, int y, int z, std::uint32_t j, bool xi) {
+  cell_[j] = static_cast<std::uint8_t>(xi ? (cell_[j] | kXiBit) : (cell_[j] & ~kXiBit));
+  std::uint16_t& bc = block_count_[1][block_of(x, y, z)];
+  bc = static_cast<std::uint16_t>(xi ? bc + 1 : bc - 1);
+  if (xi) {
+    ++stats_.xi_voxels;
+  } else {
+    --stats_.xi_voxels;
+    ++stats_.xi_losses;
+  }
+}
+
 void PlannerMap::change_blocked_count(int x, int y, int z, int delta) {
+  // A voxel is in Ξ^E exactly when its count is 0: only the 0 <-> 1 transitions change a flag.
+  const int r = ball_r_;
+  if (x >= r && y >= r && z >= r && x < grid_.nx - r && y < grid_.ny - r && z < grid_.nz - r) {
+    // Interior: the whole ball is inside V, no bounds checks.
+    const std::int64_t base = grid_.index(x, y, z);
+    if (delta < 0) {
+      for (int k = 0; k < ball_n_; ++k) {
+        const auto j = static_cast<std::uint32_t>(base + ball_linear_[k]);
+        if (--blocked_[j] == 0) xi_changed(x + ball_[k][0], y + ball_[k][1], z + ball_[k][2], j, true);
+      }
+    } else {
+      for (int k = 0; k < ball_n_; ++k) {
+        const auto j = static_cast<std::uint32_t>(base + ball_linear_[k]);
+        if (blocked_[j]++ == 0) xi_changed(x + ball_[k][0], y + ball_[k][1], z + ball_[k][2], j, false);
+      }
+    }
+    return;
+  }
   for (int k = 0; k < ball_n_; ++k) {
     const int ax = x + ball_[k][0], ay = y + ball_[k][1], az = z + ball_[k][2];
     if (!grid_.in_bounds(ax, ay, az)) continue;
     const std::uint32_t j = grid_.index(ax, ay, az);
     const int c = blocked_[j] + delta;
     blocked_[j] = static_cast<std::uint16_t>(c);
-    const bool xi = c == 0;
-    const bool was = (cell_[j] & kXiBit) != 0;
-    if (xi != was) {
-      cell_[j] = static_cast<std::uint8_t>(xi ? (cell_[j] | kXiBit) : (cell_[j] & ~kXiBit));
-      std::uint16_t& bc = block_count_[1][block_of(ax, ay, az)];
-      bc = static_cast<std::uint16_t>(xi ? bc + 1 : bc - 1);
-      if (xi) {
-        ++stats_.xi_voxels;
-      } else {
-        --stats_.xi_voxels;
-        ++stats_.xi_losses;
-      }
-    }
+    if (delta < 0 && c == 0) xi_changed(ax, ay, az, j, true);
+    if (delta > 0 && c == 1) xi_changed(ax, ay, az, j, false);
   }
 }
 

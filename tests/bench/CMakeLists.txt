@@ -2,3 +2,8 @@
 # allocator's.
 add_executable(bench_rt bench_rt.cpp)
 target_link_libraries(bench_rt PRIVATE tape::rt benchmark::benchmark tape_flags)
+
+# The planner map against OctoMap on the same geometry (DESIGN.md §5, issue 3's frontier figure).
+add_executable(bench_map bench_map.cpp)
+target_link_libraries(bench_map PRIVATE tape::fi tape::planner tape::octomap benchmark::benchmark tape_flags)
+target_compile_definitions(bench_map PRIVATE TAPE_SHARED_DIR="${TAPE_SHARED_DIR}")

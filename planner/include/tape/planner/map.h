@@ -185,6 +185,7 @@ class PlannerMap {
   };
 
   void change_blocked_count(int x, int y, int z, int delta);
+  void xi_changed(int x, int y, int z, std::uint32_t j, bool xi);
   void refresh_frontier(std::uint32_t i, int x, int y, int z);
   void set_frontier(std::uint32_t i, int x, int y, int z, bool f);
   std::uint32_t block_of(int x, int y, int z) const {
@@ -205,7 +206,9 @@ class PlannerMap {
   rt::BoundedVector<std::uint32_t> active_blocks_;
   int bnx_ = 0, bny_ = 0, bnz_ = 0;
   std::int16_t ball_[kMaxBallOffsets][3]{};
+  std::int32_t ball_linear_[kMaxBallOffsets]{};  // the same offsets as index deltas
   int ball_n_ = 0;
+  int ball_r_ = 0;
   MapStats stats_{};
   View obstacle_view_{*this, kStateMask, static_cast<std::uint8_t>(Occupancy::kFree), 0};
   View xi_view_{*this, kXiBit, kXiBit, 1};
