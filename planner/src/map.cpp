@@ -120,6 +120,13 @@ bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
           ball_linear_[ball_n_] = x + d.nx * (y + d.ny * z);
           ++ball_n_;
         }
+  reset();
+  return true;
+}
+
+void PlannerMap::reset() {
+  const std::size_t n = grid_.voxel_count();
+  const std::size_t blocks = static_cast<std::size_t>(bnx_ * bny_) * static_cast<std::size_t>(bnz_);
   // Everything starts unknown: every ball is full of non-free voxels.
   std::memset(cell_, 0, n);
   for (std::size_t i = 0; i < n; ++i) blocked_[i] = static_cast<std::uint16_t>(ball_n_);
@@ -130,9 +137,10 @@ bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
     int lo[3], hi[3];
     block_bounds(static_cast<std::uint32_t>(b), lo, hi);
     block_size_[b] = static_cast<std::uint16_t>((hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]));
+    block_frontiers_[b] = 0;
   }
+  active_blocks_.clear();
   stats_ = MapStats{};
-  return true;
 }
 
 bool PlannerMap::index_of(const Vec3& p, std::uint32_t* i) const {

@@ -113,6 +113,8 @@ class PlannerMap {
   static void plan(rt::MemoryPlan& plan, const MapLimits& l);
   // Binds the carved memory and sets every voxel unknown. O(voxels). False if carving failed.
   bool init(rt::Carver& carver, const MapLimits& l);
+  // Every voxel unknown again (a new mission on the same memory). O(voxels).
+  void reset();
 
   const GridGeometry& grid() const { return grid_; }
   const MapLimits& limits() const { return limits_; }
