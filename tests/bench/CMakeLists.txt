@@ -2,3 +2,9 @@
 # allocator's.
 add_executable(bench_rt bench_rt.cpp)
 target_link_libraries(bench_rt PRIVATE tape::rt benchmark::benchmark tape_flags)
+
+# The TSP solver vs the TSPLIB optima and NN + 2-opt (reads ../shared/data/tsplib in place; the
+# TSPLIB reader comes from the desk-tool library).
+add_executable(bench_tsp bench_tsp.cpp)
+target_link_libraries(bench_tsp PRIVATE tape::hil tape::planner tape_flags)
+target_compile_definitions(bench_tsp PRIVATE TAPE_SHARED_DIR="${TAPE_SHARED_DIR}")
