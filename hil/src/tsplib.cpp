@@ -69,8 +69,22 @@ bool to_int(const std::string& t, long long& v) {
   return end == t.c_str() + t.size() && errno != ERANGE;
 }
 
-// A token that reads as a keyword (starts with a letter): the end of a section.
-bool is_word(const std::string& t) { return !t.empty() && std::isalpha(static_cast<unsigned char>(t[0])); }
+// A token that reads as a TSPLIB keyword (EOF, DISPLAY_DATA_SECTION, …): the end of a section.
+bool is_word(const std::string& t) {
+  if (t.empty() || !std::isupper(static_cast<unsigned char>(t[0]))) return false;
+  for (char ch : t)
+    if (!std::isupper(static_cast<unsigned char>(ch)) && !std::isdigit(static_cast<unsigned char>(ch)) && ch != '_')
+      return false;
+  return true;
+}
+
+bool is_header_keyword(const std::string& k) {
+  static const char* const keys[] = {"NAME", "TYPE", "COMMENT", "DIMENSION", "EDGE_WEIGHT_TYPE",
+                                     "EDGE_WEIGHT_FORMAT", "NODE_COORD_TYPE", "DISPLAY_DATA_TYPE"};
+  for (const char* key : keys)
+    if (k == key) return true;
+  return false;
+}
 
 enum class Format { kNone, kFull, kUpperRow, kLowerRow, kUpperDiagRow, kLowerDiagRow };
 
@@ -130,6 +144,9 @@ class Parser {
       const auto colon = t.find(':');
       if (colon == std::string::npos) {
         key = t;
+        const std::string first = split(t)[0];
+        if (first != t && is_header_keyword(first))
+          return fail(line_no_, first, "expected '" + first + " : value'");
       } else {
         key = trim(t.substr(0, colon));
         value = trim(t.substr(colon + 1));

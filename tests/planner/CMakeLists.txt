@@ -1,3 +1,3 @@
-# The open-path / closed-tour TSP (issue 3): exactness against Held–Karp (held_karp.h), validity,
+# The open-path / closed-tour TSP (issue 3): exactness against Held–Karp (tests/support/held_karp.h), validity,
 # determinism, no heap after init, warm start, budgets.
 tape_test(test_planner_tsp SOURCES test_tsp.cpp LIBS tape::planner)

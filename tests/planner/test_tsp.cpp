@@ -10,7 +10,7 @@
 #include <numeric>
 #include <vector>
 
-#include "held_karp.h"
+#include "held_karp.h"  // tests/support
 #include "tape/planner/tsp.h"
 #include "tape/rt/alloc_guard.h"
 #include "tape/rt/memory_plan.h"

@@ -1,0 +1,5 @@
+NAME : malformed_header
+TYPE : TSP
+DIMENSION 4
+EDGE_WEIGHT_TYPE : EUC_2D
+EOF
