@@ -115,6 +115,9 @@ class Engine {
         n_(n),
         method_(method),
         budget_(budget),
+        max_evals_(budget.max_evaluations > 0
+                       ? budget.max_evaluations
+                       : 4000 * (static_cast<std::int64_t>(n) + std::max<std::int32_t>(budget.max_kicks, 0))),
         rng_(budget.seed),
         tour_(st.tour),
         pos_(st.pos),
@@ -255,6 +258,7 @@ class Engine {
   const int n_;
   const Method method_;
   const TspBudget& budget_;
+  const std::int64_t max_evals_;
   rt::Rng rng_;
   std::int32_t* tour_;
   std::int32_t* pos_;
@@ -526,7 +530,7 @@ double Engine<T>::improve2(int t1) {
 template <typename T>
 bool Engine<T>::local_search() {
   while (qcount_ > 0) {
-    if (evals_ >= budget_.max_evaluations) {
+    if (evals_ >= max_evals_) {
       clear_queue();
       return false;
     }

@@ -592,6 +592,18 @@ TEST(Tsp, BudgetsStallWorkCapAndDeadline) {
   EXPECT_EQ(r.kicks, 3 * 8);
 }
 
+TEST(Tsp, MemoryIsWhatTheHeaderSays) {
+  // 30 + 12k bytes per node plus at most a cache line of padding per piece (10 pieces).
+  for (const TspLimits l : {TspLimits{}, TspLimits{64, 8}, TspLimits{1000, 12}}) {
+    MemoryPlan plan;
+    TspSolver::plan(plan, l);
+    const std::size_t per_node = 30 + 12 * static_cast<std::size_t>(l.neighbours);
+    EXPECT_GE(plan.total_bytes(), per_node * l.max_nodes);
+    EXPECT_LE(plan.total_bytes(), per_node * l.max_nodes + 10 * 64);
+    EXPECT_EQ(plan.bytes_with_prefix("tsp."), per_node * l.max_nodes);
+  }
+}
+
 TEST(Tsp, CapacityAndNeighbourLimits) {
   // Exactly at capacity, and candidate lists longer than n - 1.
   Solvers sv(TspLimits{40, 64});

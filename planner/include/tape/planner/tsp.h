@@ -7,10 +7,12 @@
 // Method (TspSolver): candidate lists of the k cheapest partners per node; a start tour (nearest
 // neighbour, or the previous tour with vanished nodes dropped and new ones put in by cheapest
 // insertion); then an Or-3opt local search — every sequential 3-opt move (2-opt, segment
-// insertion with and without reversal, segment exchange) reachable through the candidate lists,
-// LK's positive-gain rule, first improvement, don't-look bits kept as a FIFO of active nodes —
-// and iterated local search: a double-bridge kick on short neighbouring segments, local
-// re-optimisation from the kick's six endpoints only, the result kept when it is not longer. The
+// insertion with and without reversal, segment exchange, node insertion) whose first added edge
+// is among t2's k candidates and second among t4's 5 cheapest, LK's positive-gain rule, first
+// improvement, don't-look bits kept as a FIFO of active nodes — and iterated local search: a
+// double-bridge kick on two neighbouring segments of up to 50 nodes, local re-optimisation from
+// the kick's six endpoints only, the result kept when it is not longer (equal tours are kept, so
+// the search walks across plateaus). The
 // open path is solved natively as a closed tour whose edge end–start is fixed: no move or kick may
 // remove it, and cutting the tour there gives the path.
 //
@@ -29,8 +31,9 @@
 //   TspResult r = tsp.solve_open(cost, n, drone, home, warm, budget, order);
 //   if (r.ok()) … order[0] == drone, order[n-1] == home; keep ids[order[i]] for the next cycle.
 //
-// Memory (carved): per node 6 int32 + 2 bytes + 8 bytes (ID slot) + k × (int32 + double);
-// for the defaults (256 nodes, k = 10) about 39 kB.
+// Memory (carved, per solver): per node 5 int32 + 2 bytes + an 8-byte ID slot + k × (int32 +
+// double), i.e. 30 + 12k bytes; for the defaults (256 nodes, k = 10) 38.4 kB plus cache-line
+// padding. Stack: under 200 bytes.
 #pragma once
 
 #include <cstddef>
@@ -75,8 +78,10 @@ struct TspBudget {
   std::int32_t max_kicks = 1000;
   // Stop (kConverged) after this many kicks in a row that did not shorten the tour; 0: never.
   std::int32_t stall_kicks = 0;
-  // Hard cap on move evaluations over the whole solve (safety net for pathological matrices).
-  std::int64_t max_evaluations = 50'000'000;
+  // Hard cap on move evaluations over the whole solve, the deterministic bound on the local
+  // search (kWorkCap when reached; the tour is still valid). 0: 4000 × (n + max_kicks), about 15×
+  // what solves of TSPLIB and random instances need (150–350 per kick, ~25 per node to descend).
+  std::int64_t max_evaluations = 0;
   std::uint64_t seed = 1;  // kicks are drawn from rt::Rng(seed)
   TspDeadlineFn deadline = nullptr;
   void* deadline_ctx = nullptr;
@@ -138,10 +143,10 @@ struct TspState {
 // memory and leave nothing behind, so every solve depends only on its arguments.
 //
 // Time of one solve, n nodes, k candidates, K kicks: O(n²) to read the matrix (candidate lists,
-// finiteness check) + O(n·k) start tour (O(n²) worst case; warm: O(n·m) insertion of m new
-// nodes) + local search bounded by max_evaluations, each improving move O(n) (segment reversals
-// of at most n/2) + per kick O(n) (tour snapshot) and a local descent from six nodes. Measured
-// on TSPLIB and random instances: see planner/README.md.
+// finiteness and symmetry check) + O(n·k) start tour (O(n²) worst case; warm: O(n log n) to
+// match IDs and O(n·m) to insert m new nodes) + the local search, at most max_evaluations
+// evaluations, each improving move O(n) (at most three reversals of at most n/2) + per kick O(n)
+// (tour snapshot, restore) and a descent from six nodes. Measured: planner/README.md.
 class TspSolver {
  public:
   static bool valid(const TspLimits& limits);
@@ -155,7 +160,8 @@ class TspSolver {
   // Open path from `start` to `end` (0-based node indices; start == end: the closed tour, rotated
   // to begin at start). On kOk order_out[0..n-1] holds every node once, order_out[0] = start and
   // order_out[n-1] = end; on an error it is untouched. n = 0 is kOk with nothing written; with
-  // n ≤ 3 there is only one order (up to direction) and it is returned without any search.
+  // n ≤ 3 there is only one order (up to direction) and it is returned without any search (and
+  // the warm start is not looked at).
   TspResult solve_open(const double* cost, int n, int start, int end, const TspWarmStart& warm,
                        const TspBudget& budget, std::int32_t* order_out);
   TspResult solve_open(const float* cost, int n, int start, int end, const TspWarmStart& warm,
