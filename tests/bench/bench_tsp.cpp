@@ -8,8 +8,8 @@
 // small one, the baseline's, and the solve times (median and p90 over S × R solves, each solve
 // timed alone around the call, matrix already in memory). Solves of the three solvers are
 // interleaved so that machine noise hits them alike. --open solves the open path from node 1 to
-// node n instead (no known optima: the gap is then to our best closed-tour reference… not
-// reported; lengths only). Not linked with the allocation hooks: the timings are the real ones.
+// node n instead; no optima are known for those, so the gap columns show our length relative to
+// the baseline's. Not linked with the allocation hooks: the timings are the real ones.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -129,8 +129,8 @@ int main(int argc, char** argv) {
   std::printf("%-9s %4s %7s | %-28s | %-28s | %-22s | %s\n", "", "", "", "  Or-3opt ILS, default budget",
               "  Or-3opt ILS, small budget", "  NN + 2-opt", "time");
   std::printf("%-9s %4s %7s | %7s %6s %6s %6s | %7s %6s %6s %6s | %7s %6s %6s | %s\n", "instance", "n", "optimum",
-              "length", "gap%", "max%", "p50ms", "length", "gap%", "max%", "p50ms", "length", "gap%", "p50ms",
-              "ours/2opt");
+              "length", open ? "vs2o%" : "gap%", "max%", "p50ms", "length", open ? "vs2o%" : "gap%", "max%", "p50ms",
+              "length", open ? "" : "gap%", "p50ms", "ours/2opt");
 
   nlohmann::json out = nlohmann::json::array();
   std::vector<double> all_gap, all_fast_gap, all_base_gap, all_ms, all_fast_ms;
@@ -141,6 +141,8 @@ int main(int argc, char** argv) {
     const double* c = in.t.cost.data();
     std::vector<std::int32_t> order(static_cast<std::size_t>(n));
     Series s_ours, s_fast, s_base;
+    // The reference of the gap columns: the optimum, or (open paths) the baseline's length.
+    const bool vs_base = in.opt <= 0.0;
     auto solve = [&](int which, const TspBudget& b) {
       const tape::rt::Nanos t0 = tape::rt::monotonic_now();
       TspResult r;
@@ -176,9 +178,10 @@ int main(int argc, char** argv) {
         }
       }
       Series* ser[3] = {&s_ours, &s_fast, &s_base};
+      const double ref = vs_base ? len[2] : in.opt;
       for (int which = 0; which < 3; ++which) {
         ser[which]->len.push_back(len[which]);
-        ser[which]->gap.push_back(in.opt > 0 ? 100.0 * (len[which] - in.opt) / in.opt : 0.0);
+        ser[which]->gap.push_back(100.0 * (len[which] - ref) / ref);
       }
     }
     std::printf("%-9s %4d %7.0f | %7.0f %6.2f %6.2f %6.2f | %7.0f %6.2f %6.2f %6.2f | %7.0f %6.2f %6.2f | %5.1f\n",

@@ -8,9 +8,11 @@ tape_test(test_hil_tsplib SOURCES test_tsplib.cpp LIBS tape::hil)
 # `tape tsp` end to end (run_tape.cmake checks exit code, the one error line, the JSON result).
 set(tsplib ${TAPE_SHARED_DIR}/data/tsplib)
 set(own ${CMAKE_CURRENT_SOURCE_DIR}/tsp)
+# A cross build runs the tool under its emulator (qemu): execute_process does not add it itself.
+string(REPLACE ";" "|" tape_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
 function(tape_cli name args)
-  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DTAPE=$<TARGET_FILE:tape> "-DARGS=${args}" ${ARGN}
-                                -P ${CMAKE_CURRENT_SOURCE_DIR}/run_tape.cmake)
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DTAPE=$<TARGET_FILE:tape> "-DEMULATOR=${tape_emulator}"
+                                "-DARGS=${args}" ${ARGN} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_tape.cmake)
   set_tests_properties(${name} PROPERTIES LABELS "unit" TIMEOUT 120)
 endfunction()
 tape_cli(tape_tsp_eil51 "tsp|${tsplib}/eil51.tsp|--json" -DN=51 -DMODE=closed -DMAX_GAP=2)

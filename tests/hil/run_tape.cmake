@@ -1,5 +1,5 @@
 # Runs the desk tool once and checks how it ended (used by the CLI tests in this folder):
-#   cmake -DTAPE=<tape> -DARGS="tsp|FILE|--json|…" [-DERROR=<regex>]
+#   cmake -DTAPE=<tape> [-DEMULATOR="qemu-…|-L|…"] -DARGS="tsp|FILE|--json|…" [-DERROR=<regex>]
 #         [-DN=<nodes>] [-DMODE=open|closed] [-DSTART=<1-based> -DEND=<1-based>] [-DMAX_GAP=<pct>]
 #         -P run_tape.cmake
 # ERROR set: the command must fail, print nothing on stdout and exactly one stderr line matching
@@ -7,7 +7,8 @@
 # Otherwise: it must succeed with an empty stderr; the last stdout line is JSON whose n, mode,
 #   tour (a permutation of 1..n, from START to END) and gap_pct (≤ MAX_GAP) are checked.
 string(REPLACE "|" ";" args "${ARGS}")
-execute_process(COMMAND ${TAPE} ${args} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+string(REPLACE "|" ";" emulator "${EMULATOR}")
+execute_process(COMMAND ${emulator} ${TAPE} ${args} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 function(fail what)
   message(FATAL_ERROR "${what}\n-- command: ${TAPE} ${args}\n-- exit: ${rc}\n-- stdout:\n${out}\n-- stderr:\n${err}")
 endfunction()
