@@ -459,9 +459,10 @@ TEST(Tsp, WarmStartKeepsOrderDropsGoneInsertsNew) {
 // Warm start pays off: after a small change (the drone moved, 5 of 100 viewpoints replaced), the
 // previous tour with a quarter of the kicks is as good as a cold solve with all of them, and at
 // the same small budget (or none) it is clearly better than a cold start. Averaged over 20
-// instances so the test is about the method, not one draw. Measured when written (40 instances):
-// ¼ budget warm +0.06 % vs cold full; ⅛ budget warm +0.12 %, cold +0.31 %; no kicks warm +0.8 %,
-// cold +2.3 %.
+// instances so the test is about the method, not one draw. Measured when written (40 instances,
+// relative to cold with the full default budget of 500 kicks): warm with ¼ of it +0.05 %, with ½
+// −0.03 %; at ⅛: warm +0.25 %, cold +0.43 %; no kicks: warm +0.7 %, cold +2.3 %. Ignoring the
+// previous order (the warm start broken) fails every comparison below.
 TEST(Tsp, WarmStartReachesColdQualityWithLessWork) {
   Solvers sv;
   const int n = 100;

@@ -74,8 +74,9 @@ using TspDeadlineFn = bool (*)(void* ctx);
 
 struct TspBudget {
   // Iterated-local-search kicks: the deterministic work budget. TspBaseline ignores it.
-  // 0: the first local optimum only.
-  std::int32_t max_kicks = 1000;
+  // 0: the first local optimum only. A kick costs about 3 µs here (x86-64, n ≤ 280, any n: the
+  // repair is local); 500 kicks reach a mean gap of 0.07 % on TSPLIB (planner/README.md).
+  std::int32_t max_kicks = 500;
   // Stop (kConverged) after this many kicks in a row that did not shorten the tour; 0: never.
   std::int32_t stall_kicks = 0;
   // Hard cap on move evaluations over the whole solve, the deterministic bound on the local
