@@ -139,8 +139,10 @@ int main(int argc, char** argv) {
   std::printf("TSP bench: %zu instances, %s, %d seeds x %d repeats; budgets %d and %d kicks; capacity %d, k = %d\n",
               insts.size(), open ? "open path 1 -> n" : "closed tours", seeds, repeats, budget_kicks, fast_kicks,
               limits.max_nodes, limits.neighbours);
-  std::printf("%-9s %4s %7s | %-34s | %-27s | %-21s | %s\n", "", "", "", "  Or-3opt ILS, default budget",
-              "  Or-3opt ILS, small budget", "  NN + 2-opt", "CPU time");
+  const std::string head1 = "  Or-3opt ILS, " + std::to_string(budget_kicks) + " kicks";
+  const std::string head2 = "  Or-3opt ILS, " + std::to_string(fast_kicks) + " kicks";
+  std::printf("%-9s %4s %7s | %-34s | %-27s | %-21s | %s\n", "", "", "", head1.c_str(), head2.c_str(),
+              "  NN + 2-opt", "CPU time");
   std::printf("%-9s %4s %7s | %7s %6s %5s %6s %6s | %7s %6s %5s %6s | %7s %6s %6s | %s\n", "instance", "n",
               "optimum", "length", open ? "vs2o%" : "gap%", "max%", "wallms", "cpums", "length", open ? "vs2o%" : "gap%",
               "max%", "cpums", "length", open ? "" : "gap%", "cpums", "ours/2opt");
@@ -230,14 +232,14 @@ int main(int argc, char** argv) {
   Series all{{}, {}, all_ms, all_cpu}, fast{{}, {}, all_fast_ms, all_fast_cpu};
   std::printf("%-22s | mean gap %5.2f %%, worst %5.2f %%       | mean gap %5.2f %%           | mean gap %5.2f %%\n",
               "all", mean(all_gap), worst_gap, mean(all_fast_gap), mean(all_base_gap));
-  std::printf("default budget: worst per-instance median %.2f ms; all %zu solves: p50 %.2f, p90 %.2f, p99 %.2f, max %.2f ms\n",
-              worst_p50, all_ms.size(), all.pct(0.5), all.pct(0.9), all.pct(0.99), worst_ms);
-  std::printf("                thread CPU time of the same solves: p50 %.2f, p90 %.2f, p99 %.2f, max %.2f ms\n",
+  std::printf("%d kicks: worst per-instance median %.2f ms; all %zu solves: p50 %.2f, p90 %.2f, p99 %.2f, max %.2f ms\n",
+              budget_kicks, worst_p50, all_ms.size(), all.pct(0.5), all.pct(0.9), all.pct(0.99), worst_ms);
+  std::printf("    thread CPU time of the same solves: p50 %.2f, p90 %.2f, p99 %.2f, max %.2f ms\n",
               all.cpu_pct(0.5), all.cpu_pct(0.9), all.cpu_pct(0.99), all.worst_cpu());
-  std::printf("small budget:   worst per-instance median %.2f ms; all %zu solves: p50 %.2f, p99 %.2f, max %.2f ms"
-              " (CPU: p99 %.2f, max %.2f)\n",
-              worst_fast_p50, all_fast_ms.size(), fast.pct(0.5), fast.pct(0.99), fast.worst_ms(), fast.cpu_pct(0.99),
-              fast.worst_cpu());
+  std::printf("%d kicks: worst per-instance median %.2f ms; all %zu solves: p50 %.2f, p90 %.2f, p99 %.2f, max %.2f ms\n",
+              fast_kicks, worst_fast_p50, all_fast_ms.size(), fast.pct(0.5), fast.pct(0.9), fast.pct(0.99), fast.worst_ms());
+  std::printf("    thread CPU time of the same solves: p50 %.2f, p90 %.2f, p99 %.2f, max %.2f ms\n", fast.cpu_pct(0.5),
+              fast.cpu_pct(0.9), fast.cpu_pct(0.99), fast.worst_cpu());
   std::printf("repeated solves gave the same length every time: %s\n", deterministic ? "yes" : "NO");
   if (!json_file.empty()) {
     std::ofstream f(json_file);
