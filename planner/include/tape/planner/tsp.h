@@ -12,9 +12,8 @@
 // improvement, don't-look bits kept as a FIFO of active nodes — and iterated local search: a
 // double-bridge kick on two neighbouring segments of up to 50 nodes, local re-optimisation from
 // the kick's six endpoints only, the result kept when it is not longer (equal tours are kept, so
-// the search walks across plateaus). The
-// open path is solved natively as a closed tour whose edge end–start is fixed: no move or kick may
-// remove it, and cutting the tour there gives the path.
+// the search walks across plateaus). The open path is solved natively as a closed tour whose edge
+// end–start is fixed: no move or kick may remove it, and cutting the tour there gives the path.
 //
 // TspBaseline is the comparison: nearest neighbour + 2-opt (same candidate lists and don't-look
 // bits), no kicks.
@@ -33,7 +32,7 @@
 //
 // Memory (carved, per solver): per node 5 int32 + 2 bytes + an 8-byte ID slot + k × (int32 +
 // double), i.e. 30 + 12k bytes; for the defaults (256 nodes, k = 10) 38.4 kB plus cache-line
-// padding. Stack: under 200 bytes.
+// padding. Stack: a few hundred bytes (std::sort of the warm-start IDs recurses O(log n) deep).
 #pragma once
 
 #include <cstddef>
@@ -80,7 +79,7 @@ struct TspBudget {
   // Stop (kConverged) after this many kicks in a row that did not shorten the tour; 0: never.
   std::int32_t stall_kicks = 0;
   // Hard cap on move evaluations over the whole solve, the deterministic bound on the local
-  // search (kWorkCap when reached; the tour is still valid). 0: 4000 × (n + max_kicks), about 15×
+  // search (kWorkCap when reached; the tour is still valid). 0: 4000 × (n + max_kicks), 15–40×
   // what solves of TSPLIB and random instances need (150–350 per kick, ~25 per node to descend).
   std::int64_t max_evaluations = 0;
   std::uint64_t seed = 1;  // kicks are drawn from rt::Rng(seed)
@@ -127,7 +126,7 @@ struct TspState {
   std::int32_t* tour = nullptr;     // cap: node at each position
   std::int32_t* pos = nullptr;      // cap: position of each node
   std::int32_t* saved = nullptr;    // cap: the tour before a kick
-  std::int32_t* scratch = nullptr;  // cap: kick and rotation buffer
+  std::int32_t* scratch = nullptr;  // cap: the kick's segment buffer
   std::int32_t* queue = nullptr;    // cap: FIFO of active nodes (don't-look bits off)
   std::uint8_t* queued = nullptr;   // cap
   std::uint8_t* mark = nullptr;     // cap: visited / placed flags
