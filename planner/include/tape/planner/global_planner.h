@@ -1,0 +1,121 @@
+// The global cycle (paper Alg. 2, 10 Hz): apply map changes (bounded) → extract and filter
+// frontiers → cluster → one viewpoint per cluster → path costs → open-path TSP from the drone
+// through every reachable viewpoint to home → the next goal. With no frontier left, or none that
+// the tether can reach, the answer is: return home.
+//
+// Goal selection is a switch, for the paper's baselines (Fig. 3): kTsp (TAPE and the TSP
+// baseline), kNearest (the viewpoint with the least path cost from the drone), kBiggest (the
+// largest frontier cluster), kTetherTsp (gTAPE: the TSP over costs that also charge the tether,
+// in the spirit of the paper's [23]).
+//
+// Pure and deterministic; all memory from the plan; the TSP's work budget is deterministic.
+// Time per cycle: see frontier.h, roadmap.h and tsp.h; the phases are reported through the probe
+// (kPhaseMap, kPhaseFrontier, kPhaseCosts, kPhaseTsp) so the caller can time them.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "tape/planner/frontier.h"
+#include "tape/planner/map.h"
+#include "tape/planner/roadmap.h"
+#include "tape/planner/tsp.h"
+#include "tape/rt/fixed_vector.h"
+#include "tape/rt/histogram.h"
+#include "tape/rt/memory_plan.h"
+
+namespace tape::planner {
+
+enum class GoalSelection : std::uint8_t { kTsp, kNearest, kBiggest, kTetherTsp };
+
+struct GlobalLimits {
+  FrontierLimits frontier;
+  RoadmapLimits roadmap;
+  TspLimits tsp;
+};
+
+struct GlobalConfig {
+  GoalSelection selection = GoalSelection::kTsp;
+  double l_max = 1e9;            // the tether available, metres
+  double tether_margin = 0.05;   // viewpoints beyond (1 − margin) · l_max from home are out of reach
+  double tether_weight = 1.0;    // kTetherTsp: metres of cost per metre of extra tether
+  std::int32_t tsp_kicks = 500;  // the TSP's deterministic work budget per cycle (~2 ms, tsp.h)
+  int revalidate_budget = 64;    // roadmap edges re-checked per cycle after Ξ^E losses
+};
+
+enum class GlobalPhase : int { kMap = 0, kFrontier = 1, kCosts = 2, kTsp = 3 };
+
+struct GlobalOutput {
+  bool have_goal = false;
+  bool return_home = false;      // no reachable frontier: the mission goes home
+  bool beyond_tether = false;    // ... because the tether cannot reach what is left
+  Vec3 goal = Vec3::Zero();
+  std::uint32_t goal_id = 0;     // stable viewpoint identity (Roadmap::slot_id)
+  std::int32_t goal_cluster = -1;
+  // The tour: drone, viewpoints in order, home.
+  rt::FixedVector<Vec3, 258> tour;
+  double tour_length = 0.0;
+  std::uint32_t clusters = 0;
+  std::uint32_t reachable = 0;
+  std::uint32_t unreachable = 0;      // no viewpoint, or not connected yet: kept aside, retried
+  std::uint32_t out_of_tether = 0;    // reachable but farther from home than the tether allows
+  std::uint32_t map_changes = 0;      // applied this cycle
+  TspResult tsp;
+};
+
+class GlobalPlanner {
+ public:
+  static void plan(rt::MemoryPlan& plan, const GlobalLimits& l);
+  bool init(rt::Carver& carver, const GlobalLimits& l);
+
+  // A new mission from `home`. The filters (entrance frustum, no-go boxes) apply from now on.
+  void reset(const Vec3& home, const FrontierFilters& filters);
+  void set_config(const GlobalConfig& c) { config_ = c; }
+  const GlobalConfig& config() const { return config_; }
+
+  // Keeps the roadmap's breadcrumbs in step with the flight (call every local cycle).
+  void observe_drone(const PlannerMap& map, const Vec3& drone) { roadmap_.observe_drone(map.xi(), drone); }
+
+  // One global cycle; `changes` are map updates (at most max_changes are applied, the count is in
+  // the output). The map's scratch marks are left clear.
+  const GlobalOutput& cycle(PlannerMap& map, const Vec3& drone, std::span<const VoxelChange> changes,
+                            std::size_t max_changes, const rt::PhaseProbe& probe = {});
+
+  // Skips the viewpoint with this stable ID for `cycles` global cycles (the local planner found
+  // no path to it). At most kMaxAside at a time; the oldest is replaced. Counted in unreachable.
+  void set_aside(std::uint32_t viewpoint_id, int cycles);
+  static constexpr std::size_t kMaxAside = 16;
+
+  const GlobalOutput& output() const { return out_; }
+  const FrontierProcessor& frontiers() const { return frontier_; }
+  const Roadmap& roadmap() const { return roadmap_; }
+  const FrontierFilters& filters() const { return filters_; }
+
+ private:
+  GlobalLimits limits_{};
+  GlobalConfig config_{};
+  FrontierFilters filters_{};
+  FrontierProcessor frontier_;
+  Roadmap roadmap_;
+  TspSolver tsp_;
+  rt::BoundedVector<Vec3> viewpoints_;            // clusters that have one, in cluster order
+  rt::BoundedVector<std::int32_t> vp_cluster_;    // … and their cluster
+  rt::BoundedVector<std::int32_t> vp_slot_;       // … and their roadmap slot
+  rt::BoundedVector<std::int32_t> slot_of_;       // per cluster: roadmap slot or -1
+  rt::BoundedVector<std::int32_t> node_cluster_;  // TSP node → cluster (−1 drone, −2 home)
+  rt::BoundedVector<std::int32_t> node_id_;       // TSP node → stable ID
+  rt::BoundedVector<std::int32_t> order_;
+  rt::BoundedVector<std::int32_t> prev_order_ids_;
+  float* cost_ = nullptr;                   // max_nodes²
+  std::uint64_t cycle_index_ = 0;
+  struct Aside {
+    std::uint32_t id;
+    std::uint64_t until;
+  };
+  rt::FixedVector<Aside, kMaxAside> aside_;
+  GlobalOutput out_{};
+  Vec3 home_ = Vec3::Zero();
+};
+
+}  // namespace tape::planner

@@ -1,0 +1,233 @@
+#include "tape/planner/global_planner.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tape::planner {
+
+namespace {
+constexpr std::int32_t kDroneNode = 0;
+constexpr std::int32_t kHomeNode = 1;
+// Stable TSP IDs: the drone and home are 0 and 1, viewpoints their slot ID + 2 (slot IDs start at 1).
+constexpr std::int32_t kDroneId = 0;
+constexpr std::int32_t kHomeId = 1;
+}  // namespace
+
+void GlobalPlanner::plan(rt::MemoryPlan& plan, const GlobalLimits& l) {
+  FrontierProcessor::plan(plan, l.frontier);
+  Roadmap::plan(plan, l.roadmap);
+  TspSolver::plan(plan, l.tsp);
+  const std::size_t nodes = static_cast<std::size_t>(l.tsp.max_nodes);
+  plan.add<Vec3>("global.viewpoints", l.frontier.max_clusters);
+  plan.add<std::int32_t>("global.slot_of", l.frontier.max_clusters);
+  plan.add<std::int32_t>("global.vp_cluster", l.frontier.max_clusters);
+  plan.add<std::int32_t>("global.vp_slot", l.frontier.max_clusters);
+  plan.add<std::int32_t>("global.node_cluster", nodes);
+  plan.add<std::int32_t>("global.node_id", nodes);
+  plan.add<std::int32_t>("global.order", nodes);
+  plan.add<std::int32_t>("global.prev_order", nodes);
+  plan.add<float>("global.costs", nodes * nodes);
+}
+
+bool GlobalPlanner::init(rt::Carver& c, const GlobalLimits& l) {
+  limits_ = l;
+  if (l.frontier.max_clusters + 2 > static_cast<std::size_t>(l.tsp.max_nodes) ||
+      l.frontier.max_clusters > l.roadmap.max_slots)
+    return false;
+  if (!frontier_.init(c, l.frontier) || !roadmap_.init(c, l.roadmap) || !tsp_.init(c, l.tsp)) return false;
+  const std::size_t nodes = static_cast<std::size_t>(l.tsp.max_nodes);
+  auto* vp = c.take<Vec3>("global.viewpoints", l.frontier.max_clusters);
+  auto* so = c.take<std::int32_t>("global.slot_of", l.frontier.max_clusters);
+  auto* vc = c.take<std::int32_t>("global.vp_cluster", l.frontier.max_clusters);
+  auto* vs = c.take<std::int32_t>("global.vp_slot", l.frontier.max_clusters);
+  auto* nc = c.take<std::int32_t>("global.node_cluster", nodes);
+  auto* ni = c.take<std::int32_t>("global.node_id", nodes);
+  auto* od = c.take<std::int32_t>("global.order", nodes);
+  auto* po = c.take<std::int32_t>("global.prev_order", nodes);
+  cost_ = c.take<float>("global.costs", nodes * nodes);
+  if (!c.ok()) return false;
+  viewpoints_.init(vp, l.frontier.max_clusters);
+  slot_of_.init(so, l.frontier.max_clusters);
+  vp_cluster_.init(vc, l.frontier.max_clusters);
+  vp_slot_.init(vs, l.frontier.max_clusters);
+  node_cluster_.init(nc, nodes);
+  node_id_.init(ni, nodes);
+  order_.init(od, nodes);
+  prev_order_ids_.init(po, nodes);
+  return true;
+}
+
+void GlobalPlanner::set_aside(std::uint32_t id, int cycles) {
+  const std::uint64_t until = cycle_index_ + static_cast<std::uint64_t>(cycles > 0 ? cycles : 1);
+  for (Aside& a : aside_)
+    if (a.id == id) {
+      a.until = until;
+      return;
+    }
+  if (aside_.full()) aside_.erase_at(0);
+  aside_.push_back({id, until});
+}
+
+void GlobalPlanner::reset(const Vec3& home, const FrontierFilters& filters) {
+  aside_.clear();
+  home_ = home;
+  filters_ = filters;
+  roadmap_.reset(home);
+  prev_order_ids_.clear();
+  cycle_index_ = 0;
+  out_ = GlobalOutput{};
+}
+
+const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
+                                         std::span<const VoxelChange> changes, std::size_t max_changes,
+                                         const rt::PhaseProbe& probe) {
+  ++cycle_index_;
+  out_ = GlobalOutput{};
+  for (std::size_t i = 0; i < aside_.size();)
+    if (aside_[i].until <= cycle_index_) aside_.swap_remove(i);
+    else ++i;
+  const std::uint64_t losses_before = map.stats().xi_losses;
+  out_.map_changes = static_cast<std::uint32_t>(map.apply(changes.data(), changes.size(), max_changes));
+  if (map.stats().xi_losses != losses_before || config_.revalidate_budget > 0)
+    roadmap_.revalidate(map.xi(), map.stats().xi_losses != losses_before ? config_.revalidate_budget : 4);
+  probe.mark(static_cast<int>(GlobalPhase::kMap));
+
+  // Alg. 2 lines 1, 2, 6, 7.
+  frontier_.process(map, filters_);
+  const auto clusters = frontier_.clusters();
+  out_.clusters = static_cast<std::uint32_t>(clusters.size());
+  probe.mark(static_cast<int>(GlobalPhase::kFrontier));
+
+  // Path costs for every cluster that has a viewpoint; the others are kept aside (slot -1) and
+  // come back by themselves once a viewpoint appears.
+  viewpoints_.clear();
+  vp_cluster_.clear();
+  slot_of_.resize(clusters.size());
+  for (std::size_t k = 0; k < clusters.size(); ++k) {
+    slot_of_[k] = -1;
+    if (!clusters[k].has_viewpoint) continue;
+    viewpoints_.push_back(clusters[k].viewpoint);
+    vp_cluster_.push_back(static_cast<std::int32_t>(k));
+  }
+  vp_slot_.resize(viewpoints_.size());
+  roadmap_.update_targets(map.xi(), drone, viewpoints_.span(), vp_slot_.data());
+  for (std::size_t i = 0; i < viewpoints_.size(); ++i)
+    slot_of_[static_cast<std::size_t>(vp_cluster_[i])] = vp_slot_[i];
+
+  // TSP nodes: drone, home, then every reachable viewpoint within the tether.
+  node_cluster_.clear();
+  node_id_.clear();
+  node_cluster_.push_back(-1);
+  node_id_.push_back(kDroneId);
+  node_cluster_.push_back(-2);
+  node_id_.push_back(kHomeId);
+  const double reach = config_.l_max * (1.0 - config_.tether_margin);
+  for (std::size_t k = 0; k < clusters.size(); ++k) {
+    const std::int32_t s = slot_of_[k];
+    bool set_aside = false;
+    if (s >= 0)
+      for (const Aside& a : aside_) set_aside |= a.id == roadmap_.slot_id(s);
+    if (s < 0 || set_aside || roadmap_.cost(Roadmap::kDrone, s) >= kUnreachable) {
+      ++out_.unreachable;
+      continue;
+    }
+    if (static_cast<double>(roadmap_.home_distance(s)) > reach) {
+      ++out_.out_of_tether;
+      continue;
+    }
+    node_cluster_.push_back(static_cast<std::int32_t>(k));
+    node_id_.push_back(static_cast<std::int32_t>(roadmap_.slot_id(s)) + 2);
+  }
+  const int n = static_cast<int>(node_cluster_.size());
+  out_.reachable = static_cast<std::uint32_t>(n - 2);
+  auto target = [&](int node) -> std::int32_t {
+    const std::int32_t c = node_cluster_[static_cast<std::size_t>(node)];
+    return c == -1 ? Roadmap::kDrone : c == -2 ? Roadmap::kHome : slot_of_[static_cast<std::size_t>(c)];
+  };
+  for (int i = 0; i < n; ++i) {
+    cost_[i * n + i] = 0.0f;
+    for (int j = i + 1; j < n; ++j) {
+      float c = roadmap_.cost(target(i), target(j));
+      if (config_.selection == GoalSelection::kTetherTsp) {
+        // gTAPE: charge the tether a leg is likely to add. A leg that moves along the home
+        // distance (outwards or inwards) unwinds or winds the tether radially; the rest of its
+        // length is lateral motion, the kind that wraps the tether round obstacles.
+        const float hi = roadmap_.cost(Roadmap::kHome, target(i));
+        const float hj = roadmap_.cost(Roadmap::kHome, target(j));
+        const float radial = std::fabs(hj - hi);
+        c += static_cast<float>(config_.tether_weight) * std::max(0.0f, c - radial);
+      }
+      cost_[i * n + j] = c;
+      cost_[j * n + i] = c;
+    }
+  }
+  probe.mark(static_cast<int>(GlobalPhase::kCosts));
+
+  if (n == 2) {  // Alg. 2 line 3: nothing left to explore (or to reach): go home.
+    out_.return_home = true;
+    out_.beyond_tether = out_.out_of_tether > 0;
+    out_.tour.push_back(drone);
+    out_.tour.push_back(home_);
+    out_.tour_length = cost_[kDroneNode * n + kHomeNode];
+    prev_order_ids_.clear();
+    probe.mark(static_cast<int>(GlobalPhase::kTsp));
+    return out_;
+  }
+
+  order_.resize(static_cast<std::size_t>(n));
+  std::int32_t goal_node = -1;
+  if (config_.selection == GoalSelection::kTsp || config_.selection == GoalSelection::kTetherTsp) {
+    TspBudget budget;
+    budget.max_kicks = config_.tsp_kicks;
+    budget.seed = cycle_index_;
+    TspWarmStart warm;
+    warm.ids = node_id_.data();
+    warm.order = prev_order_ids_.data();
+    warm.order_n = static_cast<int>(prev_order_ids_.size());
+    out_.tsp = tsp_.solve_open(cost_, n, kDroneNode, kHomeNode, warm, budget, order_.data());
+    if (out_.tsp.ok()) {
+      goal_node = order_[1];
+      prev_order_ids_.clear();
+      for (int i = 0; i < n; ++i) prev_order_ids_.push_back(node_id_[static_cast<std::size_t>(order_[static_cast<std::size_t>(i)])]);
+    }
+  }
+  if (goal_node < 0) {
+    // kNearest, kBiggest (and the fallback if the TSP refused its input): one goal, then home.
+    float best = kUnreachable;
+    std::uint32_t biggest = 0;
+    for (int i = 2; i < n; ++i) {
+      const Cluster& c = clusters[static_cast<std::size_t>(node_cluster_[static_cast<std::size_t>(i)])];
+      if (config_.selection == GoalSelection::kBiggest) {
+        if (c.count > biggest) {
+          biggest = c.count;
+          goal_node = i;
+        }
+      } else if (cost_[kDroneNode * n + i] < best) {
+        best = cost_[kDroneNode * n + i];
+        goal_node = i;
+      }
+    }
+    order_[0] = kDroneNode;
+    order_[1] = goal_node;
+    int k = 2;
+    for (int i = 2; i < n; ++i)
+      if (i != goal_node) order_[static_cast<std::size_t>(k++)] = i;
+    order_[static_cast<std::size_t>(n - 1)] = kHomeNode;
+  }
+  probe.mark(static_cast<int>(GlobalPhase::kTsp));
+
+  out_.have_goal = true;
+  const std::int32_t gc = node_cluster_[static_cast<std::size_t>(goal_node)];
+  out_.goal_cluster = gc;
+  out_.goal = clusters[static_cast<std::size_t>(gc)].viewpoint;
+  out_.goal_id = roadmap_.slot_id(slot_of_[static_cast<std::size_t>(gc)]);
+  for (int i = 0; i < n; ++i) {
+    const std::int32_t node = order_[static_cast<std::size_t>(i)];
+    const std::int32_t c = node_cluster_[static_cast<std::size_t>(node)];
+    out_.tour.push_back(c == -1 ? drone : c == -2 ? home_ : clusters[static_cast<std::size_t>(c)].viewpoint);
+    if (i > 0) out_.tour_length += static_cast<double>(cost_[order_[static_cast<std::size_t>(i - 1)] * n + node]);
+  }
+  return out_;
+}
+
+}  // namespace tape::planner

@@ -1,0 +1,163 @@
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <set>
+
+#include "map_fixture.h"
+#include "tape/planner/global_planner.h"
+#include "tape/rt/alloc_guard.h"
+
+using namespace tape;
+using namespace tape::planner;
+using tape::test::MapFixture;
+
+namespace {
+
+struct Global {
+  rt::MemoryPlan plan;
+  rt::MemoryBlock block;
+  GlobalPlanner gp;
+  explicit Global(const GlobalLimits& l = {}) {
+    GlobalPlanner::plan(plan, l);
+    block = rt::MemoryBlock::allocate(plan.total_bytes());
+    rt::Carver c(plan, block);
+    EXPECT_TRUE(gp.init(c, l) && c.complete()) << c.error();
+  }
+};
+
+// A 30 × 20 × 6 m volume; the west part is known free (a room open to the unknown east), with
+// rock walls to the north and south and the floor and ceiling known.
+struct Room : MapFixture {
+  Room() : MapFixture(tape::test::box_limits(30, 20, 6, 0.25, 0.5)) {
+    fill(Vec3(0, 0, 0), Vec3(30, 20, 0.6), Occupancy::kOccupied);
+    fill(Vec3(0, 0, 5.4), Vec3(30, 20, 6), Occupancy::kOccupied);
+    fill(Vec3(0.6, 0.6, 0.6), Vec3(16, 19.4, 5.4), Occupancy::kFree);
+  }
+};
+
+void fly(GlobalPlanner& gp, const PlannerMap& m, const Vec3& a, const Vec3& b) {
+  for (int k = 1; k <= 40; ++k) gp.observe_drone(m, a + (b - a) * (k / 40.0));
+}
+
+}  // namespace
+
+TEST(GlobalPlanner, TourFromDroneThroughViewpointsToHome) {
+  Room f;
+  Global g;
+  const Vec3 home(2, 10, 3), drone(12, 10, 3);
+  g.gp.reset(home, {});
+  fly(g.gp, f.map, home, drone);
+  const GlobalOutput& out = g.gp.cycle(f.map, drone, {}, 0);
+  ASSERT_TRUE(out.have_goal);
+  EXPECT_FALSE(out.return_home);
+  EXPECT_GT(out.clusters, 3u);
+  EXPECT_EQ(out.reachable + out.unreachable + out.out_of_tether, out.clusters);
+  EXPECT_GT(out.reachable, 3u);
+  ASSERT_EQ(out.tour.size(), out.reachable + 2);
+  EXPECT_EQ(out.tour.front(), drone);
+  EXPECT_EQ(out.tour.back(), home);
+  EXPECT_EQ(out.tour[1], out.goal);
+  EXPECT_TRUE(out.tsp.ok());
+  EXPECT_TRUE(f.map.in_xi_at(out.goal));
+  // Every reachable viewpoint is on the tour once.
+  std::set<std::pair<double, double>> seen;
+  for (std::size_t i = 1; i + 1 < out.tour.size(); ++i) seen.insert({out.tour[i].x(), out.tour[i].y() * 1000 + out.tour[i].z()});
+  EXPECT_EQ(seen.size(), out.reachable);
+  EXPECT_GE(out.tour_length, (drone - home).norm());
+}
+
+TEST(GlobalPlanner, NothingLeftMeansReturnHome) {
+  MapFixture f(tape::test::box_limits(12, 12, 6, 0.25, 0.5));
+  f.fill(Vec3(0, 0, 0), Vec3(12, 12, 6), Occupancy::kOccupied);
+  f.fill(Vec3(1, 1, 1), Vec3(11, 11, 5), Occupancy::kFree);  // a closed, fully known cave
+  Global g;
+  g.gp.reset(Vec3(2, 2, 2), {});
+  const GlobalOutput& out = g.gp.cycle(f.map, Vec3(6, 6, 3), {}, 0);
+  EXPECT_EQ(out.clusters, 0u);
+  EXPECT_TRUE(out.return_home);
+  EXPECT_FALSE(out.have_goal);
+  EXPECT_FALSE(out.beyond_tether);
+}
+
+TEST(GlobalPlanner, TetherReachLimitsTheGoals) {
+  Room f;
+  Global g;
+  const Vec3 home(2, 10, 3), drone(12, 10, 3);
+  g.gp.reset(home, {});
+  fly(g.gp, f.map, home, drone);
+  GlobalConfig c;
+  c.l_max = 12.0;  // the east face (x = 16) is ~14 m from home
+  g.gp.set_config(c);
+  const GlobalOutput& some = g.gp.cycle(f.map, drone, {}, 0);
+  EXPECT_GT(some.out_of_tether, 0u);
+  for (std::size_t i = 1; i + 1 < some.tour.size(); ++i) EXPECT_LT((some.tour[i] - home).norm(), 12.0) << "within reach";
+  c.l_max = 1.0;
+  g.gp.set_config(c);
+  const GlobalOutput& none = g.gp.cycle(f.map, drone, {}, 0);
+  EXPECT_TRUE(none.return_home);
+  EXPECT_TRUE(none.beyond_tether);
+}
+
+TEST(GlobalPlanner, NearestAndBiggestBaselines) {
+  Room f;
+  Global g;
+  const Vec3 home(2, 10, 3), drone(12, 10, 3);
+  g.gp.reset(home, {});
+  fly(g.gp, f.map, home, drone);
+  GlobalConfig c;
+  c.selection = GoalSelection::kNearest;
+  g.gp.set_config(c);
+  const GlobalOutput near = g.gp.cycle(f.map, drone, {}, 0);
+  ASSERT_TRUE(near.have_goal);
+  for (std::size_t i = 2; i + 1 < near.tour.size(); ++i)
+    EXPECT_LE((near.goal - drone).norm(), (near.tour[i] - drone).norm() + 1.0) << "open room: nearest by path ~ by distance";
+  c.selection = GoalSelection::kBiggest;
+  g.gp.set_config(c);
+  const GlobalOutput big = g.gp.cycle(f.map, drone, {}, 0);
+  ASSERT_TRUE(big.have_goal);
+  std::uint32_t largest = 0;
+  for (const Cluster& cl : g.gp.frontiers().clusters())
+    if (cl.has_viewpoint) largest = std::max(largest, cl.count);
+  EXPECT_EQ(g.gp.frontiers().clusters()[static_cast<std::size_t>(big.goal_cluster)].count, largest);
+}
+
+TEST(GlobalPlanner, SetAsideGoalIsSkippedThenReturns) {
+  Room f;
+  Global g;
+  const Vec3 home(2, 10, 3), drone(12, 10, 3);
+  g.gp.reset(home, {});
+  fly(g.gp, f.map, home, drone);
+  const GlobalOutput first = g.gp.cycle(f.map, drone, {}, 0);
+  ASSERT_TRUE(first.have_goal);
+  g.gp.set_aside(first.goal_id, 2);
+  const GlobalOutput second = g.gp.cycle(f.map, drone, {}, 0);
+  EXPECT_NE(second.goal_id, first.goal_id);
+  EXPECT_EQ(second.unreachable, first.unreachable + 1);
+  g.gp.cycle(f.map, drone, {}, 0);
+  const GlobalOutput fourth = g.gp.cycle(f.map, drone, {}, 0);
+  EXPECT_EQ(fourth.unreachable, first.unreachable) << "back after its cycles";
+}
+
+TEST(GlobalPlanner, DeterministicAndAllocationFree) {
+  Room f1, f2;
+  Global g1, g2;
+  const Vec3 home(2, 10, 3), drone(12, 10, 3);
+  for (Global* g : {&g1, &g2}) g->gp.reset(home, {});
+  fly(g1.gp, f1.map, home, drone);
+  fly(g2.gp, f2.map, home, drone);
+  std::vector<VoxelChange> reveal;
+  for (int x = 64; x < 80; ++x)
+    for (int y = 4; y < 76; ++y)
+      for (int z = 3; z < 21; ++z) reveal.push_back({x, y, z, Occupancy::kFree});
+  rt::AllocGuard guard;
+  for (int cycle = 0; cycle < 6; ++cycle) {
+    const std::span<const VoxelChange> part(reveal.data() + cycle * 2000, 2000);
+    const GlobalOutput& a = g1.gp.cycle(f1.map, drone, part, 2000);
+    const GlobalOutput& b = g2.gp.cycle(f2.map, drone, part, 2000);
+    ASSERT_EQ(a.tour.size(), b.tour.size());
+    for (std::size_t i = 0; i < a.tour.size(); ++i) ASSERT_EQ(a.tour[i], b.tour[i]);
+    EXPECT_EQ(a.goal_id, b.goal_id);
+    EXPECT_EQ(a.map_changes, 2000u);
+  }
+  EXPECT_EQ(guard.allocations(), 0u) << guard.describe();
+}
