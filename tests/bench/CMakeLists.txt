@@ -13,3 +13,7 @@ target_compile_definitions(bench_map PRIVATE TAPE_SHARED_DIR="${TAPE_SHARED_DIR}
 add_executable(bench_tsp bench_tsp.cpp)
 target_link_libraries(bench_tsp PRIVATE tape::hil tape::planner tape_flags)
 target_compile_definitions(bench_tsp PRIVATE TAPE_SHARED_DIR="${TAPE_SHARED_DIR}")
+
+# The global cycle's latency on a stope-sized volume (issue 3): p50/p99/max over many cycles.
+add_executable(bench_global bench_global.cpp)
+target_link_libraries(bench_global PRIVATE tape::planner tape_flags)
