@@ -1,1 +1,2 @@
-# firmware_iface tests arrive with the DroneCAN stack and tape-fc (issues 6 and 7).
+# firmware_iface: the DroneCAN stack, the spool and ESC drivers and the health supervisor (issue 6).
+tape_test(test_fi_dronecan SOURCES test_dronecan.cpp LIBS tape::fi)
