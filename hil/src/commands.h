@@ -7,5 +7,7 @@
 namespace tape::hil {
 
 void register_selfcheck(CLI::App& app, int& rc);
+void register_can(CLI::App& app, int& rc);   // can_tool.cpp: `tape can decode|encode`
+void register_emu(CLI::App& app, int& rc);   // emu.cpp: `tape emu`
 
 }  // namespace tape::hil
