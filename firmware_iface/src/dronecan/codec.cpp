@@ -81,6 +81,11 @@ std::uint16_t float_to_half_saturated(float f) {
 
 bool BitWriter::put(std::uint64_t v, unsigned bits) {
   if (bits == 0 || bits > 64 || pos_ + bits > cap_bits_) return false;
+  if (((pos_ | bits) & 7u) == 0) {  // byte-aligned whole bytes: the bit copy is a byte copy
+    for (unsigned i = 0; i < bits / 8; ++i) buf_[pos_ / 8 + i] = static_cast<std::uint8_t>(v >> (8 * i));
+    pos_ += bits;
+    return true;
+  }
   std::uint8_t b[8];
   for (int i = 0; i < 8; ++i) b[i] = static_cast<std::uint8_t>(v >> (8 * i));
   if (bits % 8) b[bits / 8] = static_cast<std::uint8_t>(b[bits / 8] << (8 - bits % 8));
@@ -97,6 +102,11 @@ bool BitWriter::put(std::uint64_t v, unsigned bits) {
 bool BitReader::get(std::uint64_t& v, unsigned bits) {
   v = 0;
   if (bits == 0 || bits > 64 || pos_ + bits > len_bits_) return false;
+  if (((pos_ | bits) & 7u) == 0) {
+    for (unsigned i = 0; i < bits / 8; ++i) v |= static_cast<std::uint64_t>(buf_[pos_ / 8 + i]) << (8 * i);
+    pos_ += bits;
+    return true;
+  }
   std::uint8_t b[8] = {};
   for (unsigned i = 0; i < bits; ++i) {
     const std::size_t o = pos_ + i;

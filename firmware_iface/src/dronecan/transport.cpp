@@ -63,18 +63,19 @@ RxStatus Reassembler::reject(RxError e, RxError* err) {
 
 Reassembler::Session* Reassembler::session(FrameKind kind, std::uint8_t source, const DataType* type,
                                            rt::Nanos now, bool create) {
+  for (Session& s : sessions_)  // the common case: the session exists
+    if (s.used && s.source == source && s.type == type && s.kind == kind) return &s;
+  if (!create) return nullptr;
   Session* free_slot = nullptr;
   Session* lru = nullptr;
   for (Session& s : sessions_) {
-    if (s.used && s.source == source && s.type == type && s.kind == kind) return &s;
     if (!s.used) {
-      if (!free_slot) free_slot = &s;
-    } else {
-      const bool stalled = s.in_progress && elapsed(now, s.started) > kTransferTimeout;
-      if ((!s.in_progress || stalled) && (!lru || elapsed(s.touched, lru->touched) < 0)) lru = &s;
+      free_slot = &s;
+      break;
     }
+    const bool stalled = s.in_progress && elapsed(now, s.started) > kTransferTimeout;
+    if ((!s.in_progress || stalled) && (!lru || elapsed(s.touched, lru->touched) < 0)) lru = &s;
   }
-  if (!create) return nullptr;
   Session* s = free_slot;
   if (!s && lru) {
     if (lru->in_progress) ++stats_.timeouts;
