@@ -21,6 +21,7 @@ option(TAPE_BUILD_TESTS "Build the unit tests" ON)
 option(TAPE_BUILD_BENCH "Build the benchmarks (needs Google Benchmark)" ON)
 option(TAPE_DESK_TOOLS "Build the desk tools' drawing and mesh support (cairo, assimp)" ON)
 option(TAPE_STATIC "Link executables statically (guest images)" OFF)
+option(TAPE_FUZZ "Build the libFuzzer targets (clang; everything instrumented with ASan/UBSan)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/toolchains/cmake)
 include(TapeWarnings)

@@ -6,3 +6,4 @@ tape_layer(tape_rt ALIAS tape::rt DIR ${CMAKE_CURRENT_SOURCE_DIR} LINKS Threads:
 # reach the final link.
 add_library(tape_alloc_hooks OBJECT hooks/alloc_hooks.cpp)
 target_link_libraries(tape_alloc_hooks PRIVATE tape_flags)
+target_include_directories(tape_alloc_hooks PRIVATE include)  # TAPE_HAS_ASAN from alloc_guard.h

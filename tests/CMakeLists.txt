@@ -10,6 +10,9 @@ add_subdirectory(hil)
 if(TAPE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+if(TAPE_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # The layering rules of DESIGN.md §2, checked on the sources (the target links enforce them at
 # build time; this makes a violation a named test failure).

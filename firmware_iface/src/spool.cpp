@@ -9,9 +9,9 @@ void SpoolDriver::on_status(const dronecan::ActuatorStatus& s, rt::Nanos t) {
   if (s.actuator_id != cfg_.actuator_id) return;
   if (!std::isfinite(s.position) || !std::isfinite(s.force)) return;  // a reading we cannot use
   state_.have_status = true;
-  state_.paid_out = s.position;
-  state_.tension = s.force;
-  state_.speed = std::isfinite(s.speed) ? s.speed : 0.0f;
+  state_.paid_out = static_cast<double>(s.position);
+  state_.tension = static_cast<double>(s.force);
+  state_.speed = std::isfinite(s.speed) ? static_cast<double>(s.speed) : 0.0;
   state_.status_time = t;
   ++state_.statuses;
   fresh_ = true;

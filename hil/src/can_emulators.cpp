@@ -53,7 +53,7 @@ void SpoolEmulator::step(rt::Nanos now, double geometric_length) {
     if (!decode(t.payload, t.len, c)) continue;
     for (std::size_t i = 0; i < c.count; ++i) {
       if (c.commands[i].actuator_id != cfg_.actuator_id || !std::isfinite(c.commands[i].command_value)) continue;
-      command_ = c.commands[i].command_value;
+      command_ = static_cast<double>(c.commands[i].command_value);
       command_type_ = c.commands[i].command_type;
       last_command_ = t.last_timestamp;
       ++commands_;

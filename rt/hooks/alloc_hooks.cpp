@@ -11,6 +11,8 @@
 
 #include <unistd.h>
 
+#include "tape/rt/alloc_guard.h"  // TAPE_HAS_ASAN
+
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
@@ -56,7 +58,7 @@ inline void count_free(void* p) {
   }
 }
 
-#if defined(__SANITIZE_ADDRESS__)
+#if TAPE_HAS_ASAN
 // ASan owns the malloc family; operator new goes through it.
 inline void* raw_malloc(std::size_t n) { return std::malloc(n); }
 inline void* raw_memalign(std::size_t a, std::size_t n) { return std::aligned_alloc(a, (n + a - 1) / a * a); }
@@ -142,7 +144,7 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { delete
 void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { delete_impl(p); }
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { delete_impl(p); }
 
-#if !defined(__SANITIZE_ADDRESS__)
+#if !TAPE_HAS_ASAN
 extern "C" {
 void* malloc(std::size_t n) noexcept {
   count_alloc(n);

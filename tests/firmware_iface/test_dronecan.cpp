@@ -517,6 +517,13 @@ TEST(Candump, RefusesWhatIsNotAClassicExtendedDataFrame) {
       "(1.5) a_very_long_interface 0804060A#00",
       "(99999999999.5) vcan0 0804060A#00",
   };
+  {  // found by fuzz_candump: a NUL in the interface name cut the name when written back
+    LogFrame f;
+    const char* why = nullptr;
+    const char nul[] = "(1.5) vc\0an0 0804060A#00";
+    EXPECT_FALSE(parse_candump_line(std::string_view(nul, sizeof nul - 1), f, &why));
+    EXPECT_STREQ(why, "interface name has a non-printable character");
+  }
   for (const char* s : bad) {
     LogFrame f;
     const char* why = nullptr;

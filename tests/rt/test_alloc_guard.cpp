@@ -40,7 +40,7 @@ TEST(AllocGuard, CatchesPlantedNew) {
 }
 
 TEST(AllocGuard, CatchesPlantedMalloc) {
-#if defined(__SANITIZE_ADDRESS__)
+#if TAPE_HAS_ASAN
   GTEST_SKIP() << "under ASan the malloc family belongs to ASan; operator new is still counted";
 #else
   AllocGuard g;

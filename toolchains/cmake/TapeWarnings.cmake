@@ -5,7 +5,8 @@ add_library(tape_flags INTERFACE)
 target_compile_options(tape_flags INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
   -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
-  -Wmisleading-indentation -Wduplicated-cond -Wlogical-op -Wundef
+  -Wmisleading-indentation -Wundef
+  $<$<CXX_COMPILER_ID:GNU>:-Wduplicated-cond -Wlogical-op>  # GCC only (clang: unknown options)
   $<$<COMPILE_LANGUAGE:CXX>:-Wsuggest-override>
   -ffp-contract=off)
 if(TAPE_WERROR)
@@ -13,6 +14,15 @@ if(TAPE_WERROR)
 endif()
 if(TAPE_SANITIZE)
   target_compile_options(tape_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                              -fno-sanitize-recover=undefined)
+  target_link_options(tape_flags INTERFACE -fsanitize=address,undefined)
+endif()
+if(TAPE_FUZZ)
+  # Coverage for libFuzzer in every object; the fuzz targets add -fsanitize=fuzzer at link.
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "tape: TAPE_FUZZ needs clang (the fuzz preset)")
+  endif()
+  target_compile_options(tape_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
                                               -fno-sanitize-recover=undefined)
   target_link_options(tape_flags INTERFACE -fsanitize=address,undefined)
 endif()

@@ -53,6 +53,7 @@ bool parse_candump_line(std::string_view s, LogFrame& out, const char** why) {
   std::size_t n = 0;
   while (i < s.size() && !blank(s[i])) {
     if (n >= sizeof out.iface - 1) return fail(why, "interface name longer than 15 characters");
+    if (s[i] < 0x21 || s[i] > 0x7E) return fail(why, "interface name has a non-printable character");
     out.iface[n++] = s[i++];
   }
   out.iface[n] = '\0';

@@ -19,6 +19,19 @@
 #include <cstddef>
 #include <cstdint>
 
+// 1 when AddressSanitizer instruments this build: GCC defines __SANITIZE_ADDRESS__, clang only
+// answers __has_feature(address_sanitizer).
+#if defined(__SANITIZE_ADDRESS__)
+#define TAPE_HAS_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define TAPE_HAS_ASAN 1
+#endif
+#endif
+#ifndef TAPE_HAS_ASAN
+#define TAPE_HAS_ASAN 0
+#endif
+
 namespace tape::rt {
 
 struct AllocCounts {

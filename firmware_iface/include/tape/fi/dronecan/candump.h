@@ -1,6 +1,6 @@
 // The `candump -L` log line format (can-utils), read and written without allocation:
 //   (1700000000.123456) vcan0 0804060A#00000000000000C0
-// timestamp in seconds with 1..9 fractional digits, interface name (1..15 characters), 8 hex digits
+// timestamp in seconds with 1..9 fractional digits, interface name (1..15 printable ASCII characters), 8 hex digits
 // of a 29-bit extended ID, '#', 0..8 data bytes as hex pairs. Leading/trailing blanks and a final
 // '\r' are tolerated. Everything else is refused with a reason: standard 11-bit IDs, remote frames
 // ('R'), CAN FD ('##'), error frames (CAN_ERR_FLAG in the ID), odd or too many hex digits, garbage.
