@@ -12,6 +12,8 @@
 #include "commands.h"
 #include "tape/fi/dronecan/candump.h"
 #include "tape/fi/dronecan/transport.h"
+#include "tape/hil/can_rig.h"
+#include "tape/rt/alloc_guard.h"
 
 namespace tape::hil {
 
@@ -372,6 +374,12 @@ struct DecodeOptions {
   std::string file;
   bool strict = false;
 };
+struct RigOptions {
+  double duration = 600.0;
+  int step_us = 1000;
+  std::string faults;
+  std::uint64_t seed = 0;  // 0: the --can-faults seed
+};
 struct EncodeOptions {
   EncodeRequest req;
   std::string json_fields;
@@ -444,6 +452,62 @@ int run_encode(EncodeOptions o) {
   std::cout.flush();
   return std::cout ? 0 : 1;
 }
+// A lock-step flight out and back (model tether 5..25 m, period 120 s; the planner holds on Hold
+// and ReturnHome) under the given faults; prints the outcome as one JSON object.
+int run_rig(const RigOptions& o) {
+  CanRigConfig cfg;
+  std::string err;
+  if (!parse_can_faults(o.faults, cfg.faults, err)) {
+    std::fprintf(stderr, "tape: error: can rig: %s\n", err.c_str());
+    return 1;
+  }
+  if (o.seed) cfg.faults.seed = o.seed;
+  auto flight = [](rt::Nanos t) { return 15.0 - 10.0 * std::cos(2.0 * 3.14159265358979 * rt::to_seconds(t) / 120.0); };
+  cfg.spool.initial_paid_out = flight(0);
+  auto rig = std::make_unique<CanRig>(cfg);
+  const rt::Nanos step = static_cast<rt::Nanos>(o.step_us) * rt::kMicrosecond;
+  const rt::Nanos end = rt::from_seconds(o.duration);
+  double model = flight(0), worst = 0.0;
+  rt::Nanos not_none = 0, first_rth = -1;
+  std::uint32_t reasons = 0;
+  const rt::Nanos wall0 = rt::monotonic_now();
+  rt::AllocGuard guard;
+  for (rt::Nanos t = 0; t < end; t += step) {
+    if (rig->state().health.action == fi::SafeAction::None) model = flight(t);
+    const CanRigState& s = rig->step(t, model, model);
+    if (s.health.action != fi::SafeAction::None) not_none += step;
+    if (first_rth < 0 && s.health.action == fi::SafeAction::ReturnHome) first_rth = t;
+    if (t >= cfg.node.policy.startup_grace) reasons |= s.health.reasons;  // after the devices announced themselves
+    worst = std::fmax(worst, std::fabs(model - s.true_paid_out));
+  }
+  const std::uint64_t allocs = guard.allocations();
+  const double wall = rt::to_seconds(rt::monotonic_now() - wall0);
+  const auto& h = rig->state().health;
+  const auto& rx = rig->node().rx_stats();
+  const auto& lat = rig->status_to_command();
+  json reason_names = json::array();
+  for (int b = 0; b < fi::health::kCount; ++b)
+    if (reasons & (1u << b)) reason_names.push_back(fi::health::name(1u << b));
+  json out = {{"duration_s", o.duration}, {"step_us", o.step_us}, {"faults", o.faults},
+              {"seed", cfg.faults.seed}, {"wall_s", wall},
+              {"holds", h.holds}, {"return_homes", h.return_homes},
+              {"first_return_home_s", first_rth < 0 ? json(nullptr) : json(rt::to_seconds(first_rth))},
+              {"time_not_none_s", rt::to_seconds(not_none)}, {"snags", rig->node().spool().snags},
+              {"reasons_seen", reason_names}, {"worst_model_minus_paid_out_m", worst},
+              {"rx", {{"frames", rx.frames}, {"transfers", rx.transfers}, {"frame_errors", rx.frame_errors()},
+                      {"bad_crc", rx.bad_crc}, {"bad_toggle", rx.bad_toggle}, {"missed_start", rx.missed_start},
+                      {"unexpected_tid", rx.unexpected_tid}, {"timeouts", rx.timeouts}}},
+              {"bus", {{"frames", rig->bus().stats().frames}, {"lost", rig->bus().stats().lost},
+                       {"corrupted", rig->bus().stats().corrupted}, {"babble_frames", rig->bus().stats().babble_frames},
+                       {"our_tx_timeouts", rig->node().bus().stats().tx_timeouts},
+                       {"our_bus_off_count", rig->node().bus().stats().bus_off_count}}},
+              {"status_to_command_ms", {{"count", lat.count()}, {"p50", static_cast<double>(lat.percentile(0.5)) / 1e6},
+                                        {"p99", static_cast<double>(lat.percentile(0.99)) / 1e6},
+                                        {"max", static_cast<double>(lat.max()) / 1e6}}},
+              {"heap_allocations_in_steps", allocs}};
+  std::cout << out.dump() << '\n';
+  return 0;
+}
 }  // namespace
 
 void register_can(CLI::App& app, int& rc) {
@@ -467,6 +531,14 @@ void register_can(CLI::App& app, int& rc) {
   enc->add_option("--json", e->json_fields, "the fields as a JSON object (as `tape can decode` prints them)");
   enc->add_option("fields", e->fields, "FIELD=VALUE (VALUE in JSON: 5, 22.5, [0,0,0,0], [{\"actuator_id\":0,…}])");
   enc->callback([e, &rc] { rc = run_encode(*e); });
+
+  auto g = std::make_shared<RigOptions>();
+  CLI::App* rig = can->add_subcommand("rig", "lock-step CAN run (our node, spool and 4 ESC emulators on the simulated bus) → outcome as JSON");
+  rig->add_option("--duration", g->duration, "simulated seconds (default 600)")->check(CLI::Range(0.001, 1e6));
+  rig->add_option("--step-us", g->step_us, "lock-step period in microseconds (default 1000)")->check(CLI::Range(10, 100000));
+  rig->add_option("--can-faults", g->faults, "e.g. loss=0.3,corrupt=0.01,jitter_us=200,busoff_at=20,busoff_for=2,babble=0");
+  rig->add_option("--seed", g->seed, "overrides the faults' seed");
+  rig->callback([g, &rc] { rc = run_rig(*g); });
 }
 
 }  // namespace tape::hil

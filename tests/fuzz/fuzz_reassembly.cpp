@@ -55,20 +55,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Reassembler rx;
   In in{data, size};
   rt::Nanos now = 0;
-  std::uint8_t clean_tid = 0;
+  std::uint8_t clean_tid[5] = {};  // a node keeps one transfer ID per data type
   while (in.n > 0) {
     const std::uint8_t op = in.byte();
     now += static_cast<rt::Nanos>(in.byte()) * 10 * rt::kMillisecond;  // up to 2.55 s between frames
     if (op < 40) {  // a clean transfer of a known type, payload from the input
       const DataType& t = *kKnownTypes[op % 5];
+      std::uint8_t& tid = clean_tid[op % 5];
       std::uint8_t payload[64];
       const std::size_t len = in.byte() % (t.max_bytes + 1u);
       for (std::size_t i = 0; i < len; ++i) payload[i] = in.byte();
       hal::CanFrame frames[16];
       const std::size_t nf = Transmitter::make_frames(message_id(in.byte() & 31, t.id, kCleanSource), t.signature,
-                                                      clean_tid, payload, len, frames);
+                                                      tid, payload, len, frames);
       CHECK(nf == Transmitter::frames_for(len));
-      clean_tid = static_cast<std::uint8_t>((clean_tid + 1) & 31);
+      tid = static_cast<std::uint8_t>((tid + 1) & 31);
       for (std::size_t k = 0; k < nf; ++k) {
         frames[k].timestamp = now;
         RxTransfer tr;

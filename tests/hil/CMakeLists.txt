@@ -48,3 +48,7 @@ tape_cli(cli_can_encode_out_of_range "-DCMD=${tape_cmd}|can|encode|NodeStatus|--
          "-DERR_REGEX=^tape: error: can encode: uavcan.protocol.NodeStatus: field health: 4 is out of range 0..3.$" -DERR_LINES=1)
 tape_cli(cli_can_encode_bad_source "-DCMD=${tape_cmd}|can|encode|NodeStatus|--source|0" -DRC=nonzero
          "-DERR_REGEX=^tape: error: can encode: --source 0: a node ID is 1..127.$" -DERR_LINES=1)
+tape_cli(cli_can_rig_short "-DCMD=${tape_cmd}|can|rig|--duration|5|--can-faults|loss=0.1,seed=4" -DRC=0
+         "-DOUT_REGEX=\"return_homes\":0,.*\"heap_allocations_in_steps\":0\\}")
+tape_cli(cli_can_rig_bad_faults "-DCMD=${tape_cmd}|can|rig|--can-faults|loss=2" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: can rig: --can-faults: loss=2: must be in \\[0, 1\\]" -DERR_LINES=1)
