@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -395,6 +396,11 @@ int run_decode(const DecodeOptions& o) {
       return 1;
     }
   } else {
+    std::error_code ec;
+    if (std::filesystem::is_directory(o.file, ec)) {
+      std::fprintf(stderr, "tape: error: can decode: %s: is a directory\n", o.file.c_str());
+      return 1;
+    }
     std::ifstream f(o.file);
     if (!f) {
       std::fprintf(stderr, "tape: error: can decode: %s: cannot open\n", o.file.c_str());
