@@ -1,12 +1,16 @@
 # libFuzzer targets (the `fuzz` preset: clang, TAPE_FUZZ=ON). Each also has a short smoke run as a
 # ctest (its seed corpus plus a bounded number of mutations); long runs by hand, e.g.
-#   build/fuzz/tests/fuzz/fuzz_candump -max_total_time=60 tests/fuzz/corpus/candump
+#   mkdir -p /tmp/c && build/fuzz/tests/fuzz/fuzz_candump -max_total_time=60 /tmp/c tests/fuzz/corpus/candump
 foreach(target fuzz_candump fuzz_reassembly)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE tape::fi tape_flags)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   string(REPLACE "fuzz_" "" corpus ${target})
+  # New inputs go to the first directory (in the build tree); the seeds in the source tree are
+  # only read.
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/corpus_${corpus})
+  file(MAKE_DIRECTORY ${out})
   add_test(NAME ${target}_smoke
-           COMMAND ${target} -runs=20000 -seed=1 -max_len=512 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${corpus})
+           COMMAND ${target} -runs=20000 -seed=1 -max_len=512 ${out} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${corpus})
   set_tests_properties(${target}_smoke PROPERTIES LABELS "unit;fuzz" TIMEOUT 300)
 endforeach()
