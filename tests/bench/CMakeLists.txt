@@ -17,3 +17,6 @@ target_compile_definitions(bench_tsp PRIVATE TAPE_SHARED_DIR="${TAPE_SHARED_DIR}
 # The global cycle's latency on a stope-sized volume (issue 3): p50/p99/max over many cycles.
 add_executable(bench_global bench_global.cpp)
 target_link_libraries(bench_global PRIVATE tape::planner tape_flags)
+# CPU time per 1000 received CAN frames (transport, the whole flight node, a heap baseline).
+add_executable(bench_can bench_can.cpp)
+target_link_libraries(bench_can PRIVATE tape::fi benchmark::benchmark tape_flags)

@@ -10,33 +10,83 @@ set(tsplib ${TAPE_SHARED_DIR}/data/tsplib)
 set(own ${CMAKE_CURRENT_SOURCE_DIR}/tsp)
 # A cross build runs the tool under its emulator (qemu): execute_process does not add it itself.
 string(REPLACE ";" "|" tape_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
-function(tape_cli name args)
+function(tape_tsp_cli name args)
   add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DTAPE=$<TARGET_FILE:tape> "-DEMULATOR=${tape_emulator}"
                                 "-DARGS=${args}" ${ARGN} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_tape.cmake)
   set_tests_properties(${name} PROPERTIES LABELS "unit" TIMEOUT 120)
 endfunction()
-tape_cli(tape_tsp_eil51 "tsp|${tsplib}/eil51.tsp|--json" -DN=51 -DMODE=closed -DMAX_GAP=2)
-tape_cli(tape_tsp_kroA100_open "tsp|${tsplib}/kroA100.tsp|--open|1|100|--json|--seed|7" -DN=100 -DMODE=open -DSTART=1 -DEND=100)
-tape_cli(tape_tsp_kroA200_repeat "tsp|${tsplib}/kroA200.tsp|--json|--repeat|3|--budget|300" -DN=200 -DMAX_GAP=2)
-tape_cli(tape_tsp_a280_capacity "tsp|${tsplib}/a280.tsp|--max-nodes|280|--json" -DN=280 -DMAX_GAP=2)
-tape_cli(tape_tsp_baseline "tsp|${tsplib}/st70.tsp|--baseline|--json|--open|5|9" -DN=70 -DMODE=open -DSTART=5 -DEND=9)
+tape_tsp_cli(tape_tsp_eil51 "tsp|${tsplib}/eil51.tsp|--json" -DN=51 -DMODE=closed -DMAX_GAP=2)
+tape_tsp_cli(tape_tsp_kroA100_open "tsp|${tsplib}/kroA100.tsp|--open|1|100|--json|--seed|7" -DN=100 -DMODE=open -DSTART=1 -DEND=100)
+tape_tsp_cli(tape_tsp_kroA200_repeat "tsp|${tsplib}/kroA200.tsp|--json|--repeat|3|--budget|300" -DN=200 -DMAX_GAP=2)
+tape_tsp_cli(tape_tsp_a280_capacity "tsp|${tsplib}/a280.tsp|--max-nodes|280|--json" -DN=280 -DMAX_GAP=2)
+tape_tsp_cli(tape_tsp_baseline "tsp|${tsplib}/st70.tsp|--baseline|--json|--open|5|9" -DN=70 -DMODE=open -DSTART=5 -DEND=9)
 # Drone, one viewpoint, home (FUEL crashed on a one-viewpoint tour); and drone and home only.
-tape_cli(tape_tsp_one_viewpoint "tsp|${own}/three.tsp|--json|--open|3|1" -DN=3 -DSTART=3 -DEND=1)
-tape_cli(tape_tsp_no_viewpoint "tsp|${own}/two.tsp|--json|--open|2|1" -DN=2 -DSTART=2 -DEND=1)
-tape_cli(tape_tsp_explicit "tsp|${own}/lower_diag6.tsp|--json|--open|2|6" -DN=6 -DSTART=2 -DEND=6)
-tape_cli(tape_tsp_ceil "tsp|${own}/ceil5.tsp|--json" -DN=5)
-tape_cli(tape_tsp_att "tsp|${own}/att5.tsp|--json|--open|1|2" -DN=5 -DSTART=1 -DEND=2)
+tape_tsp_cli(tape_tsp_one_viewpoint "tsp|${own}/three.tsp|--json|--open|3|1" -DN=3 -DSTART=3 -DEND=1)
+tape_tsp_cli(tape_tsp_no_viewpoint "tsp|${own}/two.tsp|--json|--open|2|1" -DN=2 -DSTART=2 -DEND=1)
+tape_tsp_cli(tape_tsp_explicit "tsp|${own}/lower_diag6.tsp|--json|--open|2|6" -DN=6 -DSTART=2 -DEND=6)
+tape_tsp_cli(tape_tsp_ceil "tsp|${own}/ceil5.tsp|--json" -DN=5)
+tape_tsp_cli(tape_tsp_att "tsp|${own}/att5.tsp|--json|--open|1|2" -DN=5 -DSTART=1 -DEND=2)
 # Bad input: one line naming the file, the line and the field; non-zero exit.
-tape_cli(tape_tsp_missing_file "tsp|${own}/no_such_file.tsp" "-DERROR=.*/no_such_file.tsp:0: file: cannot open")
-tape_cli(tape_tsp_bad_dimension "tsp|${own}/bad_dimension.tsp" "-DERROR=.*/bad_dimension.tsp:3: DIMENSION: '5x' is not a positive integer")
-tape_cli(tape_tsp_malformed_header "tsp|${own}/malformed_header.tsp" "-DERROR=.*/malformed_header.tsp:3: DIMENSION: expected")
-tape_cli(tape_tsp_bad_coordinate "tsp|${own}/bad_coordinate.tsp" "-DERROR=.*/bad_coordinate.tsp:9: NODE_COORD_SECTION: node 4: x coordinate 'abc' is not a number")
-tape_cli(tape_tsp_short_section "tsp|${own}/short_section.tsp" "-DERROR=.*/short_section.tsp:10: NODE_COORD_SECTION: 4 of DIMENSION 5 nodes")
-tape_cli(tape_tsp_long_section "tsp|${own}/long_section.tsp" "-DERROR=.*/long_section.tsp:9: NODE_COORD_SECTION: more than DIMENSION 3 nodes")
-tape_cli(tape_tsp_unsupported_type "tsp|${own}/unsupported_type.tsp" "-DERROR=.*/unsupported_type.tsp:4: EDGE_WEIGHT_TYPE: 'GEO' is not supported")
-tape_cli(tape_tsp_too_many_nodes "tsp|${own}/too_many_nodes.tsp" "-DERROR=.*/too_many_nodes.tsp:4: DIMENSION: 300 nodes, more than the solver's capacity of 256")
-tape_cli(tape_tsp_a280_default_capacity "tsp|${tsplib}/a280.tsp" "-DERROR=.*/a280.tsp:4: DIMENSION: 280 nodes, more than")
-tape_cli(tape_tsp_explicit_short "tsp|${own}/explicit_short.tsp" "-DERROR=.*/explicit_short.tsp:9: EDGE_WEIGHT_SECTION: 5 of the 6 weights")
-tape_cli(tape_tsp_asymmetric "tsp|${own}/asymmetric.tsp" "-DERROR=.*/asymmetric.tsp:9: EDGE_WEIGHT_SECTION: not symmetric")
-tape_cli(tape_tsp_start_out_of_range "tsp|${tsplib}/eil51.tsp|--open|0|51" "-DERROR=.*/eil51.tsp:4: --open: START 0 is not a node number")
-tape_cli(tape_tsp_end_out_of_range "tsp|${tsplib}/eil51.tsp|--open|1|52" "-DERROR=.*/eil51.tsp:4: --open: END 52 is not a node number")
+tape_tsp_cli(tape_tsp_missing_file "tsp|${own}/no_such_file.tsp" "-DERROR=.*/no_such_file.tsp:0: file: cannot open")
+tape_tsp_cli(tape_tsp_bad_dimension "tsp|${own}/bad_dimension.tsp" "-DERROR=.*/bad_dimension.tsp:3: DIMENSION: '5x' is not a positive integer")
+tape_tsp_cli(tape_tsp_malformed_header "tsp|${own}/malformed_header.tsp" "-DERROR=.*/malformed_header.tsp:3: DIMENSION: expected")
+tape_tsp_cli(tape_tsp_bad_coordinate "tsp|${own}/bad_coordinate.tsp" "-DERROR=.*/bad_coordinate.tsp:9: NODE_COORD_SECTION: node 4: x coordinate 'abc' is not a number")
+tape_tsp_cli(tape_tsp_short_section "tsp|${own}/short_section.tsp" "-DERROR=.*/short_section.tsp:10: NODE_COORD_SECTION: 4 of DIMENSION 5 nodes")
+tape_tsp_cli(tape_tsp_long_section "tsp|${own}/long_section.tsp" "-DERROR=.*/long_section.tsp:9: NODE_COORD_SECTION: more than DIMENSION 3 nodes")
+tape_tsp_cli(tape_tsp_unsupported_type "tsp|${own}/unsupported_type.tsp" "-DERROR=.*/unsupported_type.tsp:4: EDGE_WEIGHT_TYPE: 'GEO' is not supported")
+tape_tsp_cli(tape_tsp_too_many_nodes "tsp|${own}/too_many_nodes.tsp" "-DERROR=.*/too_many_nodes.tsp:4: DIMENSION: 300 nodes, more than the solver's capacity of 256")
+tape_tsp_cli(tape_tsp_a280_default_capacity "tsp|${tsplib}/a280.tsp" "-DERROR=.*/a280.tsp:4: DIMENSION: 280 nodes, more than")
+tape_tsp_cli(tape_tsp_explicit_short "tsp|${own}/explicit_short.tsp" "-DERROR=.*/explicit_short.tsp:9: EDGE_WEIGHT_SECTION: 5 of the 6 weights")
+tape_tsp_cli(tape_tsp_asymmetric "tsp|${own}/asymmetric.tsp" "-DERROR=.*/asymmetric.tsp:9: EDGE_WEIGHT_SECTION: not symmetric")
+tape_tsp_cli(tape_tsp_start_out_of_range "tsp|${tsplib}/eil51.tsp|--open|0|51" "-DERROR=.*/eil51.tsp:4: --open: START 0 is not a node number")
+tape_tsp_cli(tape_tsp_end_out_of_range "tsp|${tsplib}/eil51.tsp|--open|1|52" "-DERROR=.*/eil51.tsp:4: --open: END 52 is not a node number")
+# The CAN rig: reactions on the simulated bus with the emulators; the 10-minute runs are "slow".
+tape_test(test_hil_can_rig SOURCES test_can_rig.cpp LIBS tape::hil)
+tape_test(test_hil_can_tool SOURCES test_can_tool.cpp LIBS tape::hil)
+
+# The desk tool's CAN commands, end to end (cross builds run the tool under the emulator).
+set(tape_cmd "$<TARGET_FILE:tape>")
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR "|" emu)
+  set(tape_cmd "${emu}|$<TARGET_FILE:tape>")
+endif()
+function(tape_cli name)
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} ${ARGN} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.cmake)
+  set_tests_properties(${name} PROPERTIES LABELS "unit" TIMEOUT 60)
+endfunction()
+# This machine's kernel has no SocketCAN: one clear line and a non-zero exit (a kernel with CAN
+# but no vcan0 names the missing interface instead).
+tape_cli(cli_emu_no_socketcan "-DCMD=${tape_cmd}|emu|--can|vcan0|--duration|1" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: can: vcan0: (this kernel has no SocketCAN support \\(socket: Address family not supported by protocol\\)|no such CAN interface)"
+         -DERR_LINES=1)
+tape_cli(cli_emu_bad_nodes "-DCMD=${tape_cmd}|emu|--can|vcan0|--esc-nodes|30,200" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: emu: --esc-nodes: '200' is not a node ID" -DERR_LINES=1)
+tape_cli(cli_can_encode_golden "-DCMD=${tape_cmd}|can|encode|esc.RawCommand|--source|10|--priority|8|cmd=[0,0,0,0]"
+         -DRC=0 "-DOUT_REGEX=^\\(0\\.000000\\) vcan0 0804060A#00000000000000C0.$")
+tape_cli(cli_can_roundtrip_node_status
+         "-DCMD=${tape_cmd}|can|encode|NodeStatus|--source|20|uptime_sec=77|health=1|mode=2|sub_mode=3|vendor_specific_status_code=999"
+         "-DCMD2=${tape_cmd}|can|decode" -DRC=0
+         "-DOUT_REGEX=\"type\":\"uavcan.protocol.NodeStatus\",\"source\":20,.*\"fields\":\\{\"uptime_sec\":77,\"health\":1,\"mode\":2,\"sub_mode\":3,\"vendor_specific_status_code\":999\\}")
+tape_cli(cli_can_roundtrip_esc_status
+         "-DCMD=${tape_cmd}|can|encode|uavcan.equipment.esc.Status|--source|31|--transfer-id|9|error_count=4|voltage=22.5|current=-3.25|temperature=310|rpm=-6000|power_rating_pct=20|esc_index=1"
+         "-DCMD2=${tape_cmd}|can|decode|--strict" -DRC=0
+         "-DOUT_REGEX=\"transfer_id\":9,.*\"fields\":\\{\"error_count\":4,\"voltage\":22.5,\"current\":-3.25,\"temperature\":310.0,\"rpm\":-6000,\"power_rating_pct\":20,\"esc_index\":1\\}")
+tape_cli(cli_can_roundtrip_actuator_status
+         "-DCMD=${tape_cmd}|can|encode|actuator.Status|--source|20|actuator_id=0|position=12.5|force=4.75|speed=-0.5"
+         "-DCMD2=${tape_cmd}|can|decode|--strict" -DRC=0
+         "-DOUT_REGEX=\"fields\":\\{\"actuator_id\":0,\"position\":12.5,\"force\":4.75,\"speed\":-0.5,\"power_rating_pct\":127\\}")
+tape_cli(cli_can_roundtrip_raw_command
+         "-DCMD=${tape_cmd}|can|encode|esc.RawCommand|--source|10|cmd=[1,-1,8191,-8192,0]"
+         "-DCMD2=${tape_cmd}|can|decode|--strict" -DRC=0 "-DOUT_REGEX=\"fields\":\\{\"cmd\":\\[1,-1,8191,-8192,0\\]\\}")
+tape_cli(cli_can_decode_missing_file "-DCMD=${tape_cmd}|can|decode|/nonexistent/log.txt" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: can decode: /nonexistent/log.txt: cannot open.$" -DERR_LINES=1)
+tape_cli(cli_can_encode_unknown_field "-DCMD=${tape_cmd}|can|encode|NodeStatus|--source|20|uptimes=5" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: can encode: uavcan.protocol.NodeStatus: unknown field 'uptimes'" -DERR_LINES=1)
+tape_cli(cli_can_encode_out_of_range "-DCMD=${tape_cmd}|can|encode|NodeStatus|--source|20|health=4" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: can encode: uavcan.protocol.NodeStatus: field health: 4 is out of range 0..3.$" -DERR_LINES=1)
+tape_cli(cli_can_encode_bad_source "-DCMD=${tape_cmd}|can|encode|NodeStatus|--source|0" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: can encode: --source 0: a node ID is 1..127.$" -DERR_LINES=1)
+tape_cli(cli_can_rig_short "-DCMD=${tape_cmd}|can|rig|--duration|5|--can-faults|loss=0.1,seed=4" -DRC=0
+         "-DOUT_REGEX=\"return_homes\":0,.*\"heap_allocations_in_steps\":0\\}")
+tape_cli(cli_can_rig_bad_faults "-DCMD=${tape_cmd}|can|rig|--can-faults|loss=2" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: can rig: --can-faults: loss=2: must be in \\[0, 1\\]" -DERR_LINES=1)
