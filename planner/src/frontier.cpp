@@ -81,7 +81,7 @@ bool FrontierFilters::filtered(const Vec3& p) const {
 
 void FrontierProcessor::plan(rt::MemoryPlan& plan, const FrontierLimits& l) {
   plan.add<std::uint32_t>("frontier.collected", l.max_frontier_voxels);
-  plan.add<std::uint32_t>("frontier.order", l.max_frontier_voxels);
+  plan.add<FrontierVoxel>("frontier.order", l.max_frontier_voxels);
   plan.add<Cluster>("frontier.clusters", l.max_clusters);
   // Splitting can multiply candidates; bound them by the voxel capacity / the minimum size.
   plan.add<Cluster>("frontier.candidates", l.max_frontier_voxels / std::max<std::size_t>(1, l.min_cluster_voxels) + 1);
@@ -92,7 +92,7 @@ bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
   limits_ = l;
   const std::size_t ncand = l.max_frontier_voxels / std::max<std::size_t>(1, l.min_cluster_voxels) + 1;
   auto* col = carver.take<std::uint32_t>("frontier.collected", l.max_frontier_voxels);
-  auto* ord = carver.take<std::uint32_t>("frontier.order", l.max_frontier_voxels);
+  auto* ord = carver.take<FrontierVoxel>("frontier.order", l.max_frontier_voxels);
   auto* cl = carver.take<Cluster>("frontier.clusters", l.max_clusters);
   auto* ca = carver.take<Cluster>("frontier.candidates", ncand);
   auto* st = carver.take<Range>("frontier.split_stack", 64);
@@ -111,7 +111,8 @@ void FrontierProcessor::finish_cluster(PlannerMap& map, Cluster& c) {
   c.box.lo = Vec3::Constant(INFINITY);
   c.box.hi = Vec3::Constant(-INFINITY);
   for (std::uint32_t k = 0; k < c.count; ++k) {
-    const Vec3 p = g.center(order_[c.first + k]);
+    const FrontierVoxel& v = order_[c.first + k];
+    const Vec3 p = g.center(v.x, v.y, v.z);
     sum += p;
     c.box.lo = c.box.lo.cwiseMin(p);
     c.box.hi = c.box.hi.cwiseMax(p);
@@ -119,7 +120,8 @@ void FrontierProcessor::finish_cluster(PlannerMap& map, Cluster& c) {
   c.centroid = sum / static_cast<double>(c.count);
   double best = INFINITY;
   for (std::uint32_t k = 0; k < c.count; ++k) {
-    const Vec3 p = g.center(order_[c.first + k]);
+    const FrontierVoxel& v = order_[c.first + k];
+    const Vec3 p = g.center(v.x, v.y, v.z);
     const double d = (p - c.centroid).squaredNorm();
     if (d < best) {
       best = d;
@@ -130,28 +132,37 @@ void FrontierProcessor::finish_cluster(PlannerMap& map, Cluster& c) {
 }
 
 void FrontierProcessor::split_and_emit(PlannerMap& map, std::uint32_t first, std::uint32_t count) {
-  const GridGeometry& g = map.grid();
+  // In voxel units: integer bounds and sums, no index arithmetic.
+  const double max_extent = limits_.max_cluster_extent / map.grid().resolution;
   stack_.clear();
   stack_.push_back({first, count});
   while (!stack_.empty()) {
     const Range r = stack_.back();
     stack_.pop_back();
-    Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY), sum = Vec3::Zero();
+    int lo[3] = {INT16_MAX, INT16_MAX, INT16_MAX}, hi[3] = {INT16_MIN, INT16_MIN, INT16_MIN};
+    std::int64_t sum[3] = {0, 0, 0};
     for (std::uint32_t k = 0; k < r.count; ++k) {
-      const Vec3 p = g.center(order_[r.first + k]);
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-      sum += p;
+      const FrontierVoxel& v = order_[r.first + k];
+      const int c[3] = {v.x, v.y, v.z};
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], c[a]);
+        hi[a] = std::max(hi[a], c[a]);
+        sum[a] += c[a];
+      }
     }
-    const Vec3 ext = hi - lo;
-    int axis;
-    const double longest = ext.maxCoeff(&axis);
-    const bool too_big = r.count > limits_.max_cluster_voxels || longest > limits_.max_cluster_extent;
+    int axis = 0;
+    for (int a = 1; a < 3; ++a)
+      if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
+    const int longest = hi[axis] - lo[axis];
+    const bool too_big = r.count > limits_.max_cluster_voxels || longest > max_extent;
     if (too_big && r.count >= 2 && stack_.size() + 2 <= stack_.capacity()) {
       // Cut at the mean along the longest axis; both halves are non-empty because the extent > 0.
-      const double cut = sum[axis] / static_cast<double>(r.count);
-      std::uint32_t* b = order_.data() + r.first;
-      std::uint32_t* m = std::partition(b, b + r.count, [&](std::uint32_t i) { return g.center(i)[axis] < cut; });
+      const double cut = static_cast<double>(sum[axis]) / static_cast<double>(r.count);
+      FrontierVoxel* b = order_.data() + r.first;
+      FrontierVoxel* m = std::partition(b, b + r.count, [&](const FrontierVoxel& v) {
+        const int c = axis == 0 ? v.x : axis == 1 ? v.y : v.z;
+        return c < cut;
+      });
       const auto left = static_cast<std::uint32_t>(m - b);
       if (left > 0 && left < r.count) {
         ++stats_.splits;
@@ -207,10 +218,11 @@ const FrontierStats& FrontierProcessor::process(PlannerMap& map, const FrontierF
     if (!map.marked(seed)) continue;
     const auto first = static_cast<std::uint32_t>(order_.size());
     map.set_mark(seed, false);
-    order_.push_back(seed);
+    int sx, sy, sz;
+    g.coords(seed, &sx, &sy, &sz);
+    order_.push_back({seed, static_cast<std::int16_t>(sx), static_cast<std::int16_t>(sy), static_cast<std::int16_t>(sz)});
     for (std::size_t head = first; head < order_.size(); ++head) {
-      int x, y, z;
-      g.coords(order_[head], &x, &y, &z);
+      const int x = order_[head].x, y = order_[head].y, z = order_[head].z;
       for (int dz = -1; dz <= 1; ++dz)
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx) {
@@ -218,7 +230,9 @@ const FrontierStats& FrontierProcessor::process(PlannerMap& map, const FrontierF
             const std::uint32_t j = g.index(x + dx, y + dy, z + dz);
             if (!map.marked(j)) continue;
             map.set_mark(j, false);
-            order_.push_back(j);  // cannot overflow: order_ and collected_ have the same capacity
+            // Cannot overflow: order_ and collected_ have the same capacity.
+            order_.push_back({j, static_cast<std::int16_t>(x + dx), static_cast<std::int16_t>(y + dy),
+                              static_cast<std::int16_t>(z + dz)});
           }
     }
     ++stats_.components;

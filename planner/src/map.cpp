@@ -279,9 +279,20 @@ bool PlannerMap::set(int x, int y, int z, Occupancy s) {
     change_blocked_count(x, y, z, now_free ? -1 : +1);
   }
   refresh_frontier(i, x, y, z);
-  for (const auto& d : kFace) {
-    const int ax = x + d[0], ay = y + d[1], az = z + d[2];
-    if (grid_.in_bounds(ax, ay, az)) refresh_frontier(grid_.index(ax, ay, az), ax, ay, az);
+  // A face neighbour's flag depends on this voxel only through whether it is unknown.
+  const bool was_unknown = old == Occupancy::kUnknown, now_unknown = s == Occupancy::kUnknown;
+  if (was_unknown != now_unknown) {
+    for (const auto& d : kFace) {
+      const int ax = x + d[0], ay = y + d[1], az = z + d[2];
+      if (!grid_.in_bounds(ax, ay, az)) continue;
+      const std::uint32_t j = grid_.index(ax, ay, az);
+      if (now_unknown) {
+        // A free neighbour now has an unknown neighbour: a frontier, no scan needed.
+        if ((cell_[j] & kStateMask) == static_cast<std::uint8_t>(Occupancy::kFree)) set_frontier(j, ax, ay, az, true);
+      } else if (cell_[j] & kFrontierBit) {
+        refresh_frontier(j, ax, ay, az);  // it lost one unknown neighbour; it may have others
+      }
+    }
   }
   ++stats_.changes_applied;
   return true;

@@ -18,6 +18,7 @@ void Roadmap::plan(rt::MemoryPlan& plan, const RoadmapLimits& l) {
   plan.add<Slot>("roadmap.slots", l.max_slots);
   plan.add<float>("roadmap.rows", l.max_slots * l.max_nodes);
   plan.add<std::int8_t>("roadmap.visibility", l.max_slots * l.max_slots);
+  plan.add<float>("roadmap.pair_costs", l.max_slots * l.max_slots);
   plan.add<float>("roadmap.home_row", l.max_nodes);
   plan.add<std::uint32_t>("roadmap.home_parent", l.max_nodes);
   plan.add<float>("roadmap.drone_row", l.max_nodes);
@@ -38,6 +39,7 @@ bool Roadmap::init(rt::Carver& c, const RoadmapLimits& l) {
   slots_ = c.take<Slot>("roadmap.slots", l.max_slots);
   rows_ = c.take<float>("roadmap.rows", l.max_slots * l.max_nodes);
   vis_ = c.take<std::int8_t>("roadmap.visibility", l.max_slots * l.max_slots);
+  pair_cost_ = c.take<float>("roadmap.pair_costs", l.max_slots * l.max_slots);
   home_row_ = c.take<float>("roadmap.home_row", l.max_nodes);
   home_parent_ = c.take<std::uint32_t>("roadmap.home_parent", l.max_nodes);
   drone_row_ = c.take<float>("roadmap.drone_row", l.max_nodes);
@@ -123,18 +125,20 @@ void Roadmap::remove_edge(std::uint32_t a, std::uint32_t b) {
   ++graph_version_;
 }
 
-int Roadmap::nearest_nodes(const Vec3& p, double radius, double beyond, std::uint32_t* out,
+int Roadmap::nearest_nodes(const Vec3& p, double radius, double* beyond2, std::uint32_t* out,
                            int cap) const {
   // The `cap` nearest nodes with beyond < distance <= radius, nearest first (insertion into a small
-  // sorted array: cap is a few dozen).
-  float d_out[64];
+  // sorted array: cap is a few dozen). *beyond2 (a squared distance) becomes the last one's, so
+  // the next call continues where this one stopped; the comparison is on the same squared values,
+  // so no node comes back twice.
+  double d_out[64];
   int n = 0;
   cap = std::min(cap, 64);
-  const double r2 = radius * radius, b2 = beyond * beyond;
+  const double r2 = radius * radius, b2 = *beyond2;
   for (std::size_t i = 0; i < n_nodes_; ++i) {
     const double d2 = (pos_[i] - p).squaredNorm();
     if (d2 > r2 || d2 <= b2) continue;
-    const float d = static_cast<float>(d2);
+    const double d = d2;
     if (n == cap && d >= d_out[n - 1]) continue;
     int k = n < cap ? n++ : cap - 1;
     while (k > 0 && d_out[k - 1] > d) {
@@ -145,12 +149,14 @@ int Roadmap::nearest_nodes(const Vec3& p, double radius, double beyond, std::uin
     d_out[k] = d;
     out[k] = static_cast<std::uint32_t>(i);
   }
+  if (n > 0) *beyond2 = d_out[n - 1];
   return n;
 }
 
 void Roadmap::connect_node(const CollisionSpace& xi, std::uint32_t n) {
   std::uint32_t cand[32];
-  const int m = nearest_nodes(pos_[n], limits_.connect_radius, 0.0, cand, 32);
+  double beyond2 = -1.0;
+  const int m = nearest_nodes(pos_[n], limits_.connect_radius, &beyond2, cand, 32);
   int made = 0;
   for (int k = 0; k < m && made < limits_.max_degree - 1; ++k) {
     const std::uint32_t c = cand[k];
@@ -200,6 +206,7 @@ void Roadmap::observe_drone(const CollisionSpace& xi, const Vec3& drone) {
     sl.attach[k] = n;
     sl.attach_d[k] = static_cast<float>(d);
     sl.row_version = std::min<std::uint64_t>(sl.row_version, 1);  // stale; the row stays a bound
+    sl.dirty = true;
   }
 }
 
@@ -221,14 +228,17 @@ void Roadmap::revalidate(const CollisionSpace& xi, int budget) {
     ++revalidate_cursor_;
   }
   if (removed)  // rows may have used the edge: recompute all (they are no longer bounds)
-    for (std::size_t s = 0; s < limits_.max_slots; ++s) slots_[s].row_version = 0;
+    for (std::size_t s = 0; s < limits_.max_slots; ++s) {
+      slots_[s].row_version = 0;
+      slots_[s].dirty = true;
+    }
 }
 
 void Roadmap::attach(const CollisionSpace& xi, Slot& s, int* checks_left, bool drone) {
   std::uint32_t cand[24];
-  double beyond = 0.0;
+  double beyond2 = -1.0;
   while (s.n_attach < limits_.max_attachments && *checks_left > 0) {
-    const int m = nearest_nodes(s.pos, limits_.connect_radius, beyond, cand, 24);
+    const int m = nearest_nodes(s.pos, limits_.connect_radius, &beyond2, cand, 24);
     if (m == 0) break;
     for (int k = 0; k < m && s.n_attach < limits_.max_attachments && *checks_left > 0; ++k) {
       bool dup = false;
@@ -241,7 +251,6 @@ void Roadmap::attach(const CollisionSpace& xi, Slot& s, int* checks_left, bool d
       s.attach_d[s.n_attach] = static_cast<float>((s.pos - pos_[cand[k]]).norm());
       ++s.n_attach;
     }
-    beyond = (s.pos - pos_[cand[m - 1]]).norm();
     if (drone) break;  // the drone has the chain attachment; one batch is enough
   }
 }
@@ -344,7 +353,10 @@ void Roadmap::update_targets(const CollisionSpace& xi, const Vec3& drone,
     Slot& sl = slots_[s];
     if (!sl.seen || sl.n_attach > 0) continue;
     attach(xi, sl, &checks, false);
-    if (sl.n_attach > 0) sl.row_version = 0;
+    if (sl.n_attach > 0) {
+      sl.row_version = 0;
+      sl.dirty = true;
+    }
   }
   for (std::size_t a = 0; a < limits_.max_slots && checks > 0; ++a) {
     if (!slots_[a].seen) continue;
@@ -358,6 +370,11 @@ void Roadmap::update_targets(const CollisionSpace& xi, const Vec3& drone,
       }
       visibility(a, b) = v;
       visibility(b, a) = v;
+      if (v == 1) {  // a straight line: the pair's cost is known now
+        const float d = static_cast<float>((slots_[a].pos - slots_[b].pos).norm());
+        pair_cost_[a * limits_.max_slots + b] = d;
+        pair_cost_[b * limits_.max_slots + a] = d;
+      }
     }
   }
 
@@ -398,6 +415,19 @@ void Roadmap::update_targets(const CollisionSpace& xi, const Vec3& drone,
     Slot& sl = slots_[pick];
     dijkstra(sl.attach, sl.attach_d, sl.n_attach, rows_ + static_cast<std::size_t>(pick) * limits_.max_nodes, nullptr);
     sl.row_version = graph_version_;
+    sl.dirty = true;
+  }
+  // Pair costs of the slots that changed, against every live slot.
+  for (std::size_t a = 0; a < limits_.max_slots; ++a) {
+    Slot& sa = slots_[a];
+    if (!sa.alive || !sa.dirty) continue;
+    for (std::size_t b = 0; b < limits_.max_slots; ++b) {
+      if (!slots_[b].alive) continue;
+      const float c = compute_cost(static_cast<std::int32_t>(a), static_cast<std::int32_t>(b));
+      pair_cost_[a * limits_.max_slots + b] = c;
+      pair_cost_[b * limits_.max_slots + a] = c;
+    }
+    sa.dirty = false;
   }
   stats_.stale_rows = 0;
   for (std::size_t s = 0; s < limits_.max_slots; ++s)
@@ -405,6 +435,11 @@ void Roadmap::update_targets(const CollisionSpace& xi, const Vec3& drone,
 }
 
 float Roadmap::cost(std::int32_t a, std::int32_t b) const {
+  if (a >= 0 && b >= 0) return a == b ? 0.0f : pair_cost_[static_cast<std::size_t>(a) * limits_.max_slots + static_cast<std::size_t>(b)];
+  return compute_cost(a, b);
+}
+
+float Roadmap::compute_cost(std::int32_t a, std::int32_t b) const {
   if (a == b) return 0.0f;
   if (a > b) std::swap(a, b);  // symmetric; now a <= b: kHome < kDrone < slots
   const bool a_slot = a >= 0, b_slot = b >= 0;

@@ -1,7 +1,8 @@
 // Global-cycle latency on a stope-sized volume (100 × 60 × 40 m at 0.25 m: 15.4 M voxels):
 //   build/release/tests/bench/bench_global [cycles] [resolution]
 // A cavity (an ellipsoid with pillars in rock) is revealed around a drone that flies a loop
-// through it, a sensor-sphere at a time, like LiDAR scans arriving at 10 Hz; every cycle applies
+// through it by an omnidirectional LiDAR (1° rays, 15 m, stopped by rock), one scan per cycle as
+// if scans arrived at 10 Hz; every cycle applies
 // that cycle's map changes and runs the whole global cycle (frontiers, clusters, viewpoints, path
 // costs, TSP). Prints p50/p99/max per phase and for the cycle, the cluster counts, and the
 // planner memory for the volume.
@@ -31,7 +32,7 @@ bool rock(const Vec3& p) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int cycles = argc > 1 ? std::atoi(argv[1]) : 400;
+  const int cycles = argc > 1 ? std::atoi(argv[1]) : 1000;
   const double res = argc > 2 ? std::atof(argv[2]) : 0.25;
   GlobalLimits gl;
   MapLimits ml;
@@ -57,8 +58,9 @@ int main(int argc, char** argv) {
   gp->reset(home, {});
   const GridGeometry& g = map->grid();
   std::vector<std::uint8_t> seen(g.voxel_count(), 0);
-  const double sensor = 12.0;
-  const int r = static_cast<int>(sensor / res);
+  std::vector<std::uint8_t> solid(g.voxel_count(), 0);  // the truth, rasterised once
+  for (std::uint32_t i = 0; i < g.voxel_count(); ++i) solid[i] = rock(g.center(i));
+  const double sensor = 15.0;
 
   rt::TaskStats stats;
   stats.configure("global", 100'000'000, 100'000'000);
@@ -67,25 +69,31 @@ int main(int argc, char** argv) {
   rt::PhaseRecorder rec(stats);
   std::vector<VoxelChange> changes;
   std::uint32_t min_clusters = UINT32_MAX, max_clusters = 0, sum_clusters = 0, measured = 0;
-  // A loop through the cavity: out along +x, then round.
+  // A loop through the cavity, out along +x and round, flown at 1.5 m/s (0.15 m per 10 Hz
+  // cycle): the loop is ~150 m, so 1000 cycles fly it once.
   for (int c = 0; c < cycles; ++c) {
-    const double t = static_cast<double>(c) / cycles;
+    const double t = std::fmod(static_cast<double>(c) / 1000.0, 1.0);
     const Vec3 drone(12 + 70 * std::sin(M_PI * t) * std::sin(M_PI * t), 30 + 14 * std::sin(2 * M_PI * t), 20);
     gp->observe_drone(*map, drone);
-    // This cycle's "scan": every unseen voxel within sensor range.
+    // This cycle's scan: rays stepped at a quarter voxel until rock or the range.
     changes.clear();
-    int cx, cy, cz;
-    g.voxel_of(drone, &cx, &cy, &cz);
-    for (int z = std::max(0, cz - r); z < std::min(g.nz, cz + r + 1); ++z)
-      for (int y = std::max(0, cy - r); y < std::min(g.ny, cy + r + 1); ++y)
-        for (int x = std::max(0, cx - r); x < std::min(g.nx, cx + r + 1); ++x) {
+    for (int el = -178; el <= 178; el += 2)
+      for (int az = 0; az < 720; az += 2) {
+        const double e = el * M_PI / 360, a = az * M_PI / 360;
+        const Vec3 dir(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+        for (double d = 0; d < sensor; d += 0.25 * res) {
+          const Vec3 p = drone + d * dir;
+          int x, y, z;
+          g.voxel_of(p, &x, &y, &z);
+          if (!g.in_bounds(x, y, z)) break;
           const std::uint32_t i = g.index(x, y, z);
-          if (seen[i]) continue;
-          const Vec3 p = g.center(x, y, z);
-          if ((p - drone).squaredNorm() > sensor * sensor) continue;
-          seen[i] = 1;
-          changes.push_back({x, y, z, rock(p) ? Occupancy::kOccupied : Occupancy::kFree});
+          if (!seen[i]) {
+            seen[i] = 1;
+            changes.push_back({x, y, z, solid[i] ? Occupancy::kOccupied : Occupancy::kFree});
+          }
+          if (solid[i]) break;
         }
+      }
     rec.begin();
     const rt::Nanos t0 = rt::monotonic_now();
     const GlobalOutput& out = gp->cycle(*map, drone, changes, changes.size(), rec.probe());

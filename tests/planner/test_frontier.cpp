@@ -51,7 +51,7 @@ TEST(Frontier, FreeRoomGivesSplitClustersWithVisibleViewpoints) {
     EXPECT_TRUE(f.map.obstacles().segment_free(c.viewpoint, c.mc)) << "the viewpoint sees m_c";
     EXPECT_LE((c.viewpoint - c.mc).norm(), fr.fp.limits().viewpoint_search_radius);
     bool mc_in_cluster = false;
-    for (std::uint32_t v : fr.fp.voxels(c)) mc_in_cluster |= (f.map.grid().center(v) - c.mc).norm() < 1e-9;
+    for (const FrontierVoxel& v : fr.fp.voxels(c)) mc_in_cluster |= (f.map.grid().center(v.index) - c.mc).norm() < 1e-9;
     EXPECT_TRUE(mc_in_cluster) << "m_c is a cluster voxel";
   }
   EXPECT_EQ(total, s.frontier_voxels);
@@ -142,7 +142,7 @@ TEST(Frontier, NoGoBoxFilters) {
   filters.no_go.push_back({Vec3(0, 0, 0), Vec3(6, 10, 6)});
   fr.fp.process(f.map, filters);
   for (const Cluster& c : fr.fp.clusters())
-    for (std::uint32_t v : fr.fp.voxels(c)) EXPECT_GE(f.map.grid().center(v).x(), 6.0);
+    for (const FrontierVoxel& v : fr.fp.voxels(c)) EXPECT_GE(f.map.grid().center(v.index).x(), 6.0);
 }
 
 TEST(Frontier, ProcessIsAllocationFree) {

@@ -12,7 +12,7 @@
 // cycle, never silently dropped.
 //
 // Time: O(frontier blocks * 512 + frontier voxels * 26) for extraction and clustering, plus
-// O(clusters * (radius / res)³) for viewpoints. Memory: ~12 bytes per frontier voxel of capacity.
+// O(clusters * (radius / res)³) for viewpoints. Memory: ~16 bytes per frontier voxel of capacity.
 // The frontier set is global and persistent in the map, so clusters exist whether or not the drone
 // moves (FUEL's "no clusters when the drone is still").
 #pragma once
@@ -63,6 +63,13 @@ struct FrontierFilters {
   bool filtered(const Vec3& p) const;
 };
 
+// A frontier voxel: its index and grid coordinates (kept together so clustering and splitting
+// never divide to recover coordinates).
+struct FrontierVoxel {
+  std::uint32_t index;
+  std::int16_t x, y, z;
+};
+
 struct Cluster {
   std::uint32_t first = 0;  // voxel range in FrontierProcessor::voxels()
   std::uint32_t count = 0;
@@ -95,7 +102,7 @@ class FrontierProcessor {
   const FrontierStats& process(PlannerMap& map, const FrontierFilters& filters);
 
   std::span<const Cluster> clusters() const { return clusters_.span(); }
-  std::span<const std::uint32_t> voxels(const Cluster& c) const {
+  std::span<const FrontierVoxel> voxels(const Cluster& c) const {
     return {order_.data() + c.first, c.count};
   }
   const FrontierStats& stats() const { return stats_; }
@@ -107,7 +114,7 @@ class FrontierProcessor {
 
   FrontierLimits limits_{};
   rt::BoundedVector<std::uint32_t> collected_;
-  rt::BoundedVector<std::uint32_t> order_;  // collected voxels grouped by cluster
+  rt::BoundedVector<FrontierVoxel> order_;  // collected voxels grouped by cluster
   rt::BoundedVector<Cluster> clusters_;
   rt::BoundedVector<Cluster> candidates_;   // before the capacity cut
   struct Range {

@@ -10,14 +10,16 @@
 // geodesic: rows are refreshed in order of age, at most `rows_per_cycle` per cycle, and all rows are
 // invalidated when an edge has to be removed (Ξ^E lost voxels along it). The drone's row is computed
 // every cycle; home is breadcrumb 0. cost(a, b) = |a − b| when the segment is in Ξ^E (cached per slot
-// pair), else min over b's attachments k of row_a[k] + |k − b| (and symmetrically).
+// pair), else min over b's attachments k of row_a[k] + |k − b| (and symmetrically). Slot-to-slot
+// costs are kept in a matrix and recomputed only for slots whose row, attachments or visibility
+// changed this cycle, so a cycle costs O(changed slots · slots) of them, not O(slots²).
 //
 // FUEL-like planners refresh a full A* matrix and a user log of one shows that matrix, not the TSP,
 // dominating the cycle (208 ms for 64 nodes); here a cycle costs O(rows_per_cycle + 1) Dijkstras over
 // the breadcrumb graph (O(E log E), E ≤ max_nodes · max_degree) plus O(new slots · (nodes + slots))
 // visibility checks, each O(length / resolution).
 //
-// Memory: O(max_nodes · (max_degree + max_slots)) — 4096 nodes and 256 slots: ~5 MB.
+// Memory: O(max_nodes · (max_degree + max_slots) + max_slots²) — 4096 nodes and 256 slots: ~5 MB.
 #pragma once
 
 #include <cstddef>
@@ -113,6 +115,7 @@ class Roadmap {
     std::uint32_t attach[8] = {};
     float attach_d[8] = {};
     std::uint32_t next_scan = 0;  // attachment search resumes here over the node list
+    bool dirty = true;            // its pair costs must be recomputed
   };
   struct HeapItem {
     float d;
@@ -130,8 +133,9 @@ class Roadmap {
   void dijkstra(const std::uint32_t* seeds, const float* seed_d, int n_seeds, float* row,
                 std::uint32_t* parent);
   void remove_edge(std::uint32_t a, std::uint32_t b);
-  int nearest_nodes(const Vec3& p, double radius, double beyond, std::uint32_t* out, int cap) const;
+  int nearest_nodes(const Vec3& p, double radius, double* beyond2, std::uint32_t* out, int cap) const;
   float via_row(const float* row, const Slot& target) const;
+  float compute_cost(std::int32_t a, std::int32_t b) const;
   std::int8_t& visibility(std::size_t a, std::size_t b) { return vis_[a * limits_.max_slots + b]; }
   std::int8_t visibility(std::size_t a, std::size_t b) const { return vis_[a * limits_.max_slots + b]; }
 
@@ -145,6 +149,7 @@ class Roadmap {
   Slot* slots_ = nullptr;
   float* rows_ = nullptr;          // max_slots × max_nodes
   std::int8_t* vis_ = nullptr;     // slot × slot: 0 unknown, 1 visible, -1 blocked
+  float* pair_cost_ = nullptr;     // slot × slot, refreshed for dirty slots only
   float* home_row_ = nullptr;
   std::uint32_t* home_parent_ = nullptr;
   float* drone_row_ = nullptr;
