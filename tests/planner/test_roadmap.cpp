@@ -150,24 +150,20 @@ TEST(Roadmap, CapacityAndAllocationFree) {
   EXPECT_LT(r.rm.cost(slot[0], slot[1]), 15.0f);
 }
 
-TEST(Roadmap, AttachmentSearchEndsWhenManyBreadcrumbsAreEquallyFar) {
-  // A sealed pocket seen by no breadcrumb, with dozens of breadcrumbs at exactly the same distance
-  // from it: the nearest-first search must walk past the ties and end (it once looped forever).
-  MapFixture f(tape::test::box_limits(30, 30, 4, 0.25, 0.5));
-  f.fill(Vec3(0.5, 0.5, 0.5), Vec3(29.5, 29.5, 3.5), Occupancy::kFree);
-  f.fill(Vec3(13, 13, 0.5), Vec3(17, 17, 3.5), Occupancy::kOccupied);
-  f.fill(Vec3(14.5, 14.5, 1.5), Vec3(15.5, 15.5, 2.5), Occupancy::kFree);
+TEST(Roadmap, AttachmentSearchEndsAtTheLastBreadcrumbInReach) {
+  // The search walks outwards batch by batch; it once compared a squared distance against the
+  // square of its square root, which for |d|² = 3 is a hair smaller than 3, so the last attached
+  // breadcrumb came back in every batch and the search never ended.
+  MapFixture f(tape::test::box_limits(20, 20, 6, 0.25, 0.5));
+  f.fill(Vec3(0.5, 0.5, 0.5), Vec3(19.5, 19.5, 5.5), Occupancy::kFree);
   RoadmapLimits l;
-  l.breadcrumb_spacing = 0.1;
+  l.connect_radius = 2.0;
   Rm r(l);
-  const Vec3 c(15, 15, 2);
-  r.rm.reset(c + Vec3(10, 0, 0));
-  for (int k = 1; k <= 64; ++k) {
-    const double a = 2 * M_PI * k / 64.0;
-    r.rm.observe_drone(f.map.xi(), c + 10.0 * Vec3(std::cos(a), std::sin(a), 0));
-  }
-  const Vec3 vp[] = {c};
+  const Vec3 vp(10, 10, 3);
+  r.rm.reset(Vec3(3, 3, 3));
+  r.rm.observe_drone(f.map.xi(), vp + Vec3(1, 1, 1));  // |d|² = 3, the only breadcrumb in reach
+  const Vec3 vps[] = {vp};
   std::int32_t slot[1];
-  r.rm.update_targets(f.map.xi(), c + Vec3(10, 0, 0), vp, slot);
-  EXPECT_EQ(r.rm.cost(Roadmap::kDrone, slot[0]), kUnreachable);
+  r.rm.update_targets(f.map.xi(), vp + Vec3(1, 1, 1), vps, slot);
+  EXPECT_NEAR(r.rm.cost(Roadmap::kDrone, slot[0]), std::sqrt(3.0), 1e-4);
 }
