@@ -7,3 +7,9 @@ target_include_directories(tape_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # The desk tool counts its own heap allocations (heap_allocations_after_init), so it links the hooks.
 add_executable(tape src/main.cpp $<TARGET_OBJECTS:tape_alloc_hooks>)
 target_link_libraries(tape PRIVATE tape_hil tape_flags)
+
+# Drawing (cairo) and mesh worlds (assimp) are desk-only: the cross builds compile them out.
+if(TAPE_DESK_TOOLS)
+  target_link_libraries(tape_hil PUBLIC PkgConfig::CAIRO assimp::assimp)
+  target_compile_definitions(tape_hil PUBLIC TAPE_HAVE_DESK_TOOLS=1)
+endif()
