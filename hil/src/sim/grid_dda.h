@@ -61,38 +61,50 @@ bool walk(const GridGeometry& g, const Vec3& a, const Vec3& b, Visit&& visit) {
 // voxel before it could leave the grid. visit(index, solid) is called for each voxel entered at
 // t <= range, and the walk stops at the first solid one. Time: O(range / resolution).
 template <typename Visit>
-void cast(const GridGeometry& g, const unsigned char* cells, unsigned char solid_mask, const Vec3& o,
-          const Vec3& u, double range, Visit&& visit) {
+inline void cast(const GridGeometry& g, const unsigned char* cells, unsigned char solid_mask, const Vec3& o,
+                 const Vec3& u, double range, Visit&& visit) {
   const Vec3 q = (o - g.origin) / g.resolution;
-  int v[3] = {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
-              static_cast<int>(std::floor(q.z()))};
   const long stride[3] = {1, g.nx, static_cast<long>(g.nx) * g.ny};
-  long idx = v[0] + stride[1] * v[1] + stride[2] * v[2];
+  long idx = 0;
   long step[3];
   double t_max[3], t_delta[3];
   for (int k = 0; k < 3; ++k) {
+    const double f = std::floor(q[k]);
+    idx += static_cast<long>(f) * stride[k];
     if (u[k] > 0) {
       step[k] = stride[k];
       t_delta[k] = g.resolution / u[k];
-      t_max[k] = (std::floor(q[k]) + 1.0 - q[k]) * t_delta[k];
+      t_max[k] = (f + 1.0 - q[k]) * t_delta[k];
     } else if (u[k] < 0) {
       step[k] = -stride[k];
       t_delta[k] = -g.resolution / u[k];
-      t_max[k] = (q[k] - std::floor(q[k])) * t_delta[k];
+      t_max[k] = (q[k] - f) * t_delta[k];
     } else {
       step[k] = 0;
       t_delta[k] = INFINITY;
       t_max[k] = INFINITY;
     }
   }
+  // The three crossings in scalars (not an array indexed by the axis): half the time per step.
+  double tx = t_max[0], ty = t_max[1], tz = t_max[2];
   for (;;) {
     const bool solid = (cells[idx] & solid_mask) != 0;
     visit(idx, solid);
     if (solid) return;
-    const int k = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-    if (t_max[k] > range) return;
-    idx += step[k];
-    t_max[k] += t_delta[k];
+    const bool x_first = tx < ty;
+    const double m = x_first ? tx : ty;
+    const bool z_first = tz <= m;  // ties go to z, then y, as in walk()
+    if ((z_first ? tz : m) > range) return;
+    if (z_first) {
+      idx += step[2];
+      tz += t_delta[2];
+    } else if (x_first) {
+      idx += step[0];
+      tx += t_delta[0];
+    } else {
+      idx += step[1];
+      ty += t_delta[1];
+    }
   }
 }
 

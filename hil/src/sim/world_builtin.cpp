@@ -185,7 +185,7 @@ std::unique_ptr<World> stope_narrow(const WorldOptions& o, std::string* error) {
 // outgrowths and pockets in the walls (some behind necks, two cracks).
 std::unique_ptr<World> stope_large(const WorldOptions& o, std::string* error) {
   rt::Rng rng(o.seed, 3);
-  Layout l = tunnel_layout({Vec3(-12, -33, -2), Vec3(106, 33, 44)}, {Vec3(-6, -31, -1), Vec3(104, 31, 41)}, 5.0);
+  Layout l = tunnel_layout({Vec3(-12, -34, -2), Vec3(110, 34, 46)}, {Vec3(-6, -31, -1), Vec3(104, 31, 41)}, 5.0);
   WorldBuilder b("stope-large", l.grid, o);
   if (!b.ok()) {
     *error = b.error();
@@ -212,12 +212,12 @@ std::unique_ptr<World> stope_large(const WorldOptions& o, std::string* error) {
   ps[4] = {Vec3(cc.x() + half.x() - 4, rng.uniform(-12, 12), rng.uniform(5, 14)), Vec3::UnitX()};
   ps[5] = {Vec3(rng.uniform(45, 80), rng.uniform(-10, 10), 36.5), Vec3::UnitZ()};
   for (int k = 0; k < 6; ++k) {
-    const double depth = k == 5 ? 5.0 : rng.uniform(6.0, 7.0);
+    const double depth = k == 5 ? 3.5 : k == 4 ? rng.uniform(4.0, 5.0) : rng.uniform(6.0, 7.0);
     const Vec3 room = ps[k].mouth + depth * ps[k].dir;
     Vec3 radii(rng.uniform(3.0, 4.5), rng.uniform(3.0, 4.5), rng.uniform(2.5, 3.2));
-    radii = radii.cwiseMin(Vec3::Constant(10)) ;
-    if (k == 5) radii.z() = 2.4;  // the ceiling pocket stays below V's top
-    if (k < 4) radii.y() = 2.6;   // the side pockets stay inside V's sides
+    if (k == 5) radii.z() = 2.4;  // the ceiling pocket: about V's top
+    if (k == 4) radii.x() = 3.0;  // the far-end pocket: about V's end
+    if (k < 4) radii.y() = 2.6;   // the side pockets: about V's sides
     pocket(b, ps[k].mouth - 2.0 * ps[k].dir, room, radii, rng.uniform(1.25, 1.7), 0.4);
   }
   crack(b, Vec3(rng.uniform(30, 90), -(half.y() - 3.5), rng.uniform(4, 8)), -Vec3::UnitY(), Vec3::UnitX(), 6.0, 4.0, 0.65);

@@ -1,0 +1,135 @@
+#include "sim/mapper.h"
+
+#include <octomap/OcTree.h>
+
+#include <algorithm>
+#include <cmath>
+#include <ctime>
+
+namespace tape::hil {
+
+namespace {
+// Thread CPU time: the figures stay meaningful on a machine shared with other builds.
+double cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
+std::uint64_t spread(std::uint64_t v) {  // 16 bits to every third of 48
+  v &= 0xFFFF;
+  v = (v | (v << 16)) & 0x0000FF0000FFull;
+  v = (v | (v << 8)) & 0x00F00F00F00Full;
+  v = (v | (v << 4)) & 0x0C30C30C30C3ull;
+  v = (v | (v << 2)) & 0x249249249249ull;
+  return v;
+}
+std::uint64_t morton(std::uint16_t x, std::uint16_t y, std::uint16_t z) {
+  return spread(x) | (spread(y) << 1) | (spread(z) << 2);
+}
+}  // namespace
+
+Mapper::Mapper(const World& world, const LidarConfig& lidar)
+    : world_(world), lidar_(lidar), tree_(std::make_unique<octomap::OcTree>(world.grid().resolution)) {
+  tree_->enableChangeDetection(true);
+  const auto& g = world.grid();
+  mirror_.assign(g.voxel_count(), 0);
+  const std::uint8_t* c = world.cells();
+  for (std::size_t i = 0; i < mirror_.size(); ++i) mirror_[i] = c[i] & World::kSolid;
+  // OctoMap's key of a coordinate is floor(coord / res) + 2^15; the grid's origin is a multiple of
+  // the resolution, so world voxel (x, y, z) has key (x, y, z) + origin / res + 2^15.
+  for (int k = 0; k < 3; ++k)
+    key_offset_[k] = static_cast<int>(std::lround(g.origin[k] / g.resolution)) + 32768;
+  pending_.reserve(1 << 16);
+}
+
+Mapper::~Mapper() = default;
+
+const ScanStats& Mapper::scan(const Vec3& origin) {
+  last_ = ScanStats{};
+  const auto& g = world_.grid();
+  int ox, oy, oz;
+  g.voxel_of(origin, &ox, &oy, &oz);
+  if (!origin.allFinite() || !g.in_bounds(ox, oy, oz) || (mirror_[g.index(ox, oy, oz)] & World::kSolid)) return last_;
+  const double t0 = cpu_ms();
+  pending_.clear();
+  std::uint8_t* m = mirror_.data();
+  std::size_t visited = 0;
+  for (const Vec3& u : lidar_.directions()) {
+    dda::cast(g, m, World::kSolid, origin, u, lidar_.config().range, [&](long idx, bool solid) {
+      ++visited;
+      std::uint8_t& c = m[idx];
+      if (c & kKnown) return;
+      c |= kKnown;
+      pending_.push_back(static_cast<std::uint32_t>(idx) | (solid ? 0x80000000u : 0u));
+    });
+  }
+  last_.rays = lidar_.ray_count();
+  last_.voxels_visited = visited;
+  last_.cast_ms = cpu_ms() - t0;
+
+  const double t1 = cpu_ms();
+  const std::uint8_t* wc = world_.cells();
+  // Depth-first (Morton) order: consecutive updates share the upper part of their tree paths.
+  sorted_.clear();
+  for (std::uint32_t e : pending_) {
+    int x, y, z;
+    g.coords(e & 0x7FFFFFFFu, &x, &y, &z);
+    const auto kx = static_cast<std::uint16_t>(x + key_offset_[0]), ky = static_cast<std::uint16_t>(y + key_offset_[1]),
+               kz = static_cast<std::uint16_t>(z + key_offset_[2]);
+    sorted_.push_back({morton(kx, ky, kz), e});
+  }
+  std::sort(sorted_.begin(), sorted_.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  // Lazy updates (no per-level prune and parent refresh), then each inner node above them is
+  // refreshed once, bottom-up, while walking the updates in depth-first order: path[d] is the
+  // current key's node at depth d; when the next key leaves a subtree, the subtree's inner nodes
+  // are closed. This is OcTree::updateInnerOccupancy restricted to the touched paths (that one
+  // walks the whole tree: measured O(tree) per scan, 30 % of a mission).
+  octomap::OcTreeNode* path[17] = {};
+  std::uint64_t prev = 0;
+  bool first = true;
+  auto close = [&](int from, int to) {
+    for (int d = from; d >= to; --d) path[d]->updateOccupancyChildren();
+  };
+  for (const auto& [code, e] : sorted_) {
+    const std::uint32_t i = e & 0x7FFFFFFFu;
+    const bool occ = (e & 0x80000000u) != 0;
+    int x, y, z;
+    g.coords(i, &x, &y, &z);
+    const octomap::OcTreeKey key(static_cast<octomap::key_type>(x + key_offset_[0]),
+                                 static_cast<octomap::key_type>(y + key_offset_[1]),
+                                 static_cast<octomap::key_type>(z + key_offset_[2]));
+    tree_->updateNode(key, occ, /*lazy_eval=*/true);
+    int shared = 0;  // the deepest inner depth this key shares with the previous one
+    if (first) {
+      path[0] = tree_->getRoot();
+      first = false;
+    } else {
+      const int level = (63 - __builtin_clzll(code ^ prev)) / 3;
+      shared = 15 - level;
+      close(15, shared + 1);
+    }
+    for (int d = shared; d < 16; ++d) path[d + 1] = tree_->getNodeChild(path[d], octomap::computeChildIdx(key, 15 - d));
+    prev = code;
+    (occ ? last_.new_occupied : last_.new_free) += 1;
+    if (wc[i] & World::kObservable) ++known_observable_;
+  }
+  if (!first) close(15, 0);
+  known_ += pending_.size();
+  last_.tree_ms = cpu_ms() - t1;
+  ++scans_;
+  total_.rays += last_.rays;
+  total_.voxels_visited += last_.voxels_visited;
+  total_.new_free += last_.new_free;
+  total_.new_occupied += last_.new_occupied;
+  total_.cast_ms += last_.cast_ms;
+  total_.tree_ms += last_.tree_ms;
+  return last_;
+}
+
+double Mapper::explored_fraction() const {
+  const std::size_t n = world_.observable().size();
+  return n ? static_cast<double>(known_observable_) / static_cast<double>(n) : 0.0;
+}
+
+}  // namespace tape::hil
