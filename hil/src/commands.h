@@ -7,5 +7,6 @@
 namespace tape::hil {
 
 void register_selfcheck(CLI::App& app, int& rc);
+void register_world(CLI::App& app, int& rc);
 
 }  // namespace tape::hil

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   });
   int rc = 0;
   tape::hil::register_selfcheck(app, rc);
+  tape::hil::register_world(app, rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

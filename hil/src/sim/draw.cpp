@@ -129,7 +129,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr const char* kFont = "DejaVu Sans";
 const Rgb kBrown{0.55, 0.30, 0.10};
-const Rgb kTether{0.42, 0.42, 0.42};
+const Rgb kTether{0.30, 0.30, 0.30};
 const Rgb kDarkBlue{0.08, 0.16, 0.45};
 const Rgb kCyan{0.0, 0.74, 0.83};
 const Rgb kInk{0.12, 0.12, 0.12};
@@ -149,8 +149,10 @@ void text(cairo_t* cr, double x, double y, const std::string& s, double size, bo
   cairo_text_extents(cr, s.c_str(), &e);
   cairo_translate(cr, x, y);
   cairo_rotate(cr, rotate);
+  cairo_new_path(cr);
   cairo_move_to(cr, -align * e.x_advance, 0);
   cairo_show_text(cr, s.c_str());
+  cairo_new_path(cr);
   cairo_restore(cr);
 }
 
@@ -271,8 +273,15 @@ void polyline(cairo_t* cr, const View& vw, const std::vector<Vec3>& pts, const R
     const double d[2] = {6, 4};
     cairo_set_dash(cr, d, 2, 0);
   }
+  cairo_new_path(cr);
   cairo_move_to(cr, vw.u(pts[0]), vw.v(pts[0]));
   for (std::size_t k = 1; k < pts.size(); ++k) cairo_line_to(cr, vw.u(pts[k]), vw.v(pts[k]));
+  // A light halo keeps the line readable over the grey map.
+  cairo_set_source_rgba(cr, 1, 1, 1, 0.75);
+  cairo_set_line_width(cr, width + 2.5);
+  cairo_stroke_preserve(cr);
+  color(cr, c);
+  cairo_set_line_width(cr, width);
   cairo_stroke(cr);
   cairo_restore(cr);
 }
@@ -280,6 +289,7 @@ void polyline(cairo_t* cr, const View& vw, const std::vector<Vec3>& pts, const R
 void dots(cairo_t* cr, const View& vw, const std::vector<Vec3>& pts, const Rgb& c, double r,
           const Rgb* outline = nullptr) {
   cairo_save(cr);
+  cairo_new_path(cr);
   for (const Vec3& p : pts) {
     cairo_new_sub_path(cr);
     cairo_arc(cr, vw.u(p), vw.v(p), r, 0, 2 * kPi);
@@ -298,6 +308,7 @@ void dots(cairo_t* cr, const View& vw, const std::vector<Vec3>& pts, const Rgb& 
 
 void marker_home(cairo_t* cr, double x, double y) {
   cairo_save(cr);
+  cairo_new_path(cr);
   cairo_move_to(cr, x, y - 9);
   cairo_line_to(cr, x + 8, y + 6);
   cairo_line_to(cr, x - 8, y + 6);
@@ -312,6 +323,7 @@ void marker_home(cairo_t* cr, double x, double y) {
 
 void marker_drone(cairo_t* cr, double x, double y) {
   cairo_save(cr);
+  cairo_new_path(cr);
   cairo_arc(cr, x, y, 5.5, 0, 2 * kPi);
   cairo_set_source_rgb(cr, 0.85, 0.1, 0.1);
   cairo_fill_preserve(cr);
@@ -323,10 +335,12 @@ void marker_drone(cairo_t* cr, double x, double y) {
 
 void marker_goal(cairo_t* cr, double x, double y) {
   cairo_save(cr);
+  cairo_new_path(cr);
   cairo_arc(cr, x, y, 8, 0, 2 * kPi);
   color(cr, kCyan);
   cairo_set_line_width(cr, 3);
   cairo_stroke(cr);
+  cairo_new_path(cr);
   cairo_arc(cr, x, y, 2.5, 0, 2 * kPi);
   cairo_fill(cr);
   cairo_restore(cr);
@@ -503,7 +517,19 @@ bool draw_mission(const MissionPicture& pic, const std::string& png, const std::
     for (const Vec3& p : pic.occupied) proj.add(p, true);
     for (const Vec3& p : pic.free) proj.add(p, false);
   }
-  const double left = 80, right = 320, top = 74, bottom = 56, gap = 74;
+  std::vector<LegendItem> legend;
+  // (the legend is filled below; its column's width is measured first)
+  double widest = 0;
+  {
+    cairo_surface_t* m = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 4, 4);
+    cairo_t* cr = cairo_create(m);
+    for (const std::string& n : pic.notes) widest = std::max(widest, text_width(cr, n, 12.5));
+    for (const LabelledPath& lp : pic.paths) widest = std::max(widest, 36 + text_width(cr, lp.label, 13));
+    widest = std::max(widest, 36 + text_width(cr, "map: occupied (grey density)", 13));
+    cairo_destroy(cr);
+    cairo_surface_destroy(m);
+  }
+  const double left = 80, right = std::max(300.0, widest + 60), top = 74, bottom = 56, gap = 74;
   double W = 1600;
   double s = (W - left - right) / b.size().x();
   const double max_plot_h = 1500 - top - bottom - gap;
@@ -515,7 +541,6 @@ bool draw_mission(const MissionPicture& pic, const std::string& png, const std::
   const View vt{true, left, top, pw, h_top, s, b};
   const View vs{false, left, top + h_top + gap, pw, h_side, s, b};
 
-  std::vector<LegendItem> legend;
   auto line_mark = [](Rgb c, double w, bool dashed = false) {
     return [c, w, dashed](cairo_t* cr, double x, double y) {
       cairo_save(cr);
@@ -525,6 +550,7 @@ bool draw_mission(const MissionPicture& pic, const std::string& png, const std::
         const double d[2] = {6, 4};
         cairo_set_dash(cr, d, 2, 0);
       }
+      cairo_new_path(cr);
       cairo_move_to(cr, x, y);
       cairo_line_to(cr, x + 26, y);
       cairo_stroke(cr);
@@ -550,6 +576,7 @@ bool draw_mission(const MissionPicture& pic, const std::string& png, const std::
   if (pic.tether.size() > 1) legend.push_back({"tether", line_mark(kTether, 2.6)});
   if (!pic.contacts.empty())
     legend.push_back({"contact points", [](cairo_t* cr, double x, double y) {
+                        cairo_new_path(cr);
                         cairo_arc(cr, x + 13, y, 4, 0, 2 * kPi);
                         color(cr, kTether);
                         cairo_fill_preserve(cr);
@@ -565,6 +592,7 @@ bool draw_mission(const MissionPicture& pic, const std::string& png, const std::
                       }});
   if (!pic.viewpoints.empty())
     legend.push_back({"viewpoints", [](cairo_t* cr, double x, double y) {
+                        cairo_new_path(cr);
                         cairo_arc(cr, x + 13, y, 3.8, 0, 2 * kPi);
                         color(cr, kCyan);
                         cairo_fill_preserve(cr);

@@ -1,0 +1,128 @@
+#include "sim/true_tether.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tape::hil {
+
+TrueTether::TrueTether(const planner::CollisionSpace& space, const Vec3& home, const TrueTetherConfig& c)
+    : space_(space), cfg_(c) {
+  cfg_.max_checks = std::max(cfg_.max_checks, 4);
+  cfg_.bisection_steps = std::clamp(cfg_.bisection_steps, 1, 30);
+  reset(home);
+}
+
+void TrueTether::reset(const Vec3& home) {
+  p_.assign(1, home);
+  p_.reserve(64);
+  cursor_ = 1;
+  length_ = max_length_ = 0;
+  stats_ = TrueTetherStats{};
+}
+
+std::vector<Vec3> TrueTether::contacts() const {
+  if (p_.size() <= 2) return {};
+  return {p_.begin() + 1, p_.end() - 1};
+}
+
+bool TrueTether::tri(const Vec3& a, const Vec3& b, const Vec3& c, int* budget) {
+  --*budget;
+  ++stats_.checks;
+  return space_.triangle_free(a, b, c);
+}
+
+void TrueTether::relax_back(std::size_t i, int* budget) {
+  while (i >= 1 && i + 1 < p_.size() && *budget > 0) {
+    if (!tri(p_[i - 1], p_[i], p_[i + 1], budget)) return;
+    p_.erase(p_.begin() + static_cast<long>(i));
+    ++stats_.removed;
+    --i;
+  }
+}
+
+// Slides interior vertex i; true if it was removed.
+bool TrueTether::slide(std::size_t i, int* budget) {
+  if (i < 1 || i + 1 >= p_.size()) return false;
+  const Vec3 a = p_[i - 1], b = p_[i + 1];
+  const double eps = 1e-3 * space_.resolution();
+  const Vec3 targets[3] = {planner::closest_on_segment(p_[i], a, b), a, b};
+  for (int k = 0; k < 3; ++k) {
+    const Vec3& t = targets[k];
+    if (*budget <= 0) break;
+    const Vec3 x = p_[i];
+    if ((t - x).norm() < eps) continue;
+    // Moving along a segment towards its far end, that segment's swept triangle is degenerate:
+    // a piece of the segment itself, free already. It is not checked again: its fan rays would
+    // retrace a line that may graze a corner, where rounding alone can decide.
+    auto ok = [&](const Vec3& y) {
+      return (k == 1 || tri(a, x, y, budget)) && (k == 2 || tri(x, b, y, budget));
+    };
+    double lo = 0;
+    if (ok(t)) {
+      lo = 1;
+    } else {
+      double hi = 1;
+      for (int s = 0; s < cfg_.bisection_steps && *budget > 0; ++s) {
+        const double mid = 0.5 * (lo + hi);
+        (ok(x + mid * (t - x)) ? lo : hi) = mid;
+      }
+    }
+    if (lo > 0) {
+      p_[i] = x + lo * (t - x);
+      ++stats_.slides;
+    }
+  }
+  // Collapsed onto a neighbour, or straightened: drop it if its chord triangle is free.
+  if (*budget > 0 && tri(a, p_[i], b, budget)) {
+    p_.erase(p_.begin() + static_cast<long>(i));
+    ++stats_.removed;
+    return true;
+  }
+  return false;
+}
+
+void TrueTether::update_length() {
+  double l = 0;
+  for (std::size_t k = 1; k < p_.size(); ++k) l += (p_[k] - p_[k - 1]).norm();
+  length_ = l;
+  max_length_ = std::max(max_length_, l);
+}
+
+void TrueTether::step(const Vec3& drone) {
+  ++stats_.steps;
+  if ((drone - p_.back()).norm() < 1e-9) return;
+  int budget = cfg_.max_checks;
+  if (p_.size() == 1) {
+    p_.push_back(drone);
+  } else {
+    p_.push_back(drone);
+    relax_back(p_.size() - 2, &budget);
+  }
+  // The contact next to the drone moves most: slide it every step; one more by round robin.
+  if (p_.size() > 2 && budget > 0) {
+    const std::size_t last = p_.size() - 2;
+    if (slide(last, &budget) && last - 1 >= 1) relax_back(last - 1, &budget);
+  }
+  if (p_.size() > 3 && budget > 0) {
+    if (cursor_ < 1 || cursor_ + 2 >= p_.size()) cursor_ = 1;  // all but the last contact
+    const std::size_t i = cursor_++;
+    if (slide(i, &budget)) relax_back(i - 1, &budget);
+  }
+  if (budget <= 0) ++stats_.out_of_budget;
+  update_length();
+}
+
+void TrueTether::settle(int checks) {
+  int budget = checks;
+  for (int pass = 0; pass < 64 && budget > 0 && p_.size() > 2; ++pass) {
+    const double before = length_;
+    for (std::size_t i = p_.size() - 2; i >= 1 && budget > 0; --i) {
+      slide(i, &budget);  // a removal leaves i - 1 where it was
+    }
+    update_length();
+    if (before - length_ < 1e-6) break;
+  }
+  update_length();
+}
+
+}  // namespace tape::hil

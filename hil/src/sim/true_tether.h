@@ -1,0 +1,81 @@
+// The true taut tether, for the metrics, tracked independently of the planner's tether model: the
+// shortest path from home to the drone homotopic to the flown trajectory (the taut string), by
+// incremental string pulling in the truth's free space.
+//
+// The tether is a polyline home = p[0], p[1], …, p[n] = drone. Each step appends the new drone
+// position; then
+//   1. multi-relaxation: from the drone backwards, vertex p[i] is removed while the triangle
+//      (p[i-1], p[i], p[i+1]) is free: the string sweeps that triangle when it straightens, so the
+//      homotopy class is kept;
+//   2. sliding: the last interior vertex and one more (round robin over the others) slide, by
+//      bounded bisection, towards the nearest point of their neighbours' chord and along each of
+//      their two segments, as far as both triangles swept by the move (p[i-1], p[i], p') and
+//      (p[i], p[i+1], p') stay free. Each move shortens the string and keeps its homotopy; repeated
+//      over steps it pulls the vertices onto the obstacles' corners and edges, so the length
+//      converges to the taut length within about a voxel (tests: analytic wraps around a box edge,
+//      a pocket entered and left);
+//   3. a vertex whose chord triangle became free is removed.
+// The interior vertices are the contact points. Work per step is bounded by max_checks triangle
+// checks (each O(area / resolution²) with the truth's fan test); what is left over waits for the
+// next step, or settle().
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "tape/planner/collision.h"
+#include "tape/planner/geometry.h"
+
+namespace tape::hil {
+
+using planner::Vec3;
+
+struct TrueTetherConfig {
+  int max_checks = 96;      // triangle checks per step
+  int bisection_steps = 8;  // per slide direction (1/256 of the move's length)
+};
+
+struct TrueTetherStats {
+  std::uint64_t steps = 0;
+  std::uint64_t checks = 0;        // triangle checks
+  std::uint64_t removed = 0;       // vertices relaxed away
+  std::uint64_t slides = 0;        // accepted vertex moves
+  std::uint64_t out_of_budget = 0; // steps that used their whole budget
+};
+
+class TrueTether {
+ public:
+  // `space` blocks what the tether cannot pass through (World::truth()); it must outlive this.
+  TrueTether(const planner::CollisionSpace& space, const Vec3& home, const TrueTetherConfig& c = {});
+
+  void reset(const Vec3& home);
+  // The drone's new position (the straight move from the previous one is the flown trajectory).
+  void step(const Vec3& drone);
+  // Spends up to `checks` more triangle checks sliding and relaxing every vertex (e.g. once at the
+  // end of a mission, for the final tether length).
+  void settle(int checks);
+
+  double length() const { return length_; }
+  double max_length() const { return max_length_; }
+  // home, contacts…, drone
+  const std::vector<Vec3>& polyline() const { return p_; }
+  std::vector<Vec3> contacts() const;
+  std::size_t contact_count() const { return p_.size() > 2 ? p_.size() - 2 : 0; }
+  const TrueTetherStats& stats() const { return stats_; }
+  const TrueTetherConfig& config() const { return cfg_; }
+
+ private:
+  bool tri(const Vec3& a, const Vec3& b, const Vec3& c, int* budget);
+  void relax_back(std::size_t from, int* budget);
+  bool slide(std::size_t i, int* budget);
+  void update_length();
+
+  const planner::CollisionSpace& space_;
+  TrueTetherConfig cfg_;
+  std::vector<Vec3> p_;
+  std::size_t cursor_ = 1;
+  double length_ = 0, max_length_ = 0;
+  TrueTetherStats stats_{};
+};
+
+}  // namespace tape::hil
