@@ -315,6 +315,7 @@ std::unique_ptr<World> WorldBuilder::build(const Vec3& home, const std::optional
   w->cells_ = std::move(cells_);
   w->home_ = home;
   w->entrance_ = entrance;
+  w->landmarks_ = std::move(landmarks_);
   if (w->entrance_.enabled) w->entrance_.forward.normalize();
   w->robot_radius_ = opt_.robot_radius;
   w->sensor_range_ = opt_.sensor_range;

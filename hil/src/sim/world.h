@@ -31,6 +31,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim/big_buffer.h"
@@ -128,8 +129,10 @@ class World {
   // FNV-1a over the grid placement and the solid bits: equal seeds give equal hashes.
   std::uint64_t hash() const;
   const WorldTimings& timings() const { return timings_; }
-  // Human-readable notes from the build (e.g. "home moved 0.3 m into Ξ").
+  // Human-readable notes from the build (e.g. "home is 0.3 m from Ξ").
   const std::vector<std::string>& notes() const { return notes_; }
+  // Named points of a built-in world ("pocket": the centre of a chamber behind a narrow passage).
+  const std::vector<std::pair<std::string, Vec3>>& landmarks() const { return landmarks_; }
 
  private:
   friend class WorldBuilder;
@@ -159,6 +162,7 @@ class World {
   std::vector<std::uint32_t> observable_;
   WorldTimings timings_{};
   std::vector<std::string> notes_;
+  std::vector<std::pair<std::string, Vec3>> landmarks_;
   struct Views;
   std::unique_ptr<Views> views_;
 };
@@ -200,6 +204,7 @@ class WorldBuilder {
   void carve(const Shape& s) { apply(s, false); }
   void fill(const Shape& s) { apply(s, true); }
   void set_solid(std::uint32_t i, bool s) { cells_[i] = s ? World::kSolid : 0; }
+  void add_landmark(const std::string& what, const Vec3& p) { landmarks_.emplace_back(what, p); }
   BigBuffer<std::uint8_t>& cells() { return cells_; }
 
   // Finishes the world: connects to home, erodes Ξ, fixes V (the given design volume grown to
@@ -217,6 +222,7 @@ class WorldBuilder {
   planner::GridGeometry grid_{};
   BigBuffer<std::uint8_t> cells_;
   std::unique_ptr<ValueNoise> noise_;
+  std::vector<std::pair<std::string, Vec3>> landmarks_;
   std::string error_;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };

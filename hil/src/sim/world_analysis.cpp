@@ -2,7 +2,6 @@
 // observable free volume (V minus the residual volume V_res of paper §II-B).
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
 
 #include "sim/world.h"
 
@@ -220,7 +219,7 @@ void World::compute_l_max() {
 // Ξ voxel sees it within the sensor range, at most three tries per voxel. So pockets visible
 // through their mouths count, while the far ends of narrow bent pockets and cracks do not: V_res.
 // Work: O(voxels) plus at most 26 + 12 line-of-sight checks per non-Ξ free voxel; memory: the
-// stage-2 voxels only (two hash maps), not per grid voxel.
+// stage-2 voxels' pages of one index array (untouched pages cost nothing).
 void World::compute_observable() {
   constexpr std::uint8_t kSeen = 0x80;  // has a viewing configuration (temporary)
   constexpr std::uint8_t kRest = 0x40;  // left for the second stage (temporary)
@@ -297,15 +296,21 @@ void World::compute_observable() {
   // Stage 2: breadth-first from the seen voxels into the rest (pockets, cracks, crevices), each
   // voxel inheriting a viewing configuration from a seen face neighbour (up to four distinct
   // ones), at most three tries per voxel.
-  std::unordered_map<std::uint32_t, std::uint32_t> src;  // of the rest's seen voxels
-  std::unordered_map<std::uint32_t, int> tries;
-  src.reserve(rest.size());
+  // src: the viewing Ξ voxel of each seen stage-2 voxel, written before the voxel is flagged seen
+  // (so never read uninitialised; only the pages of stage-2 voxels are ever touched). Failed tries
+  // count in two spare bits of the cell.
+  constexpr std::uint8_t kTries = 0x30, kTry = 0x10;
+  BigBuffer<std::uint32_t> src(rest.empty() ? 0 : cells_.size());
   auto source_of = [&](std::uint32_t u) -> std::uint32_t {
-    const std::uint8_t c = cells_[u];
+    std::uint8_t& c = cells_[u];
     if (!(c & kSeen)) return kNone;
     if (c & kXi) return u;
-    if (c & kRest) return src.at(u);
-    return probe(u);
+    if (c & kRest) return src[u];
+    // A stage-1 voxel: probe once, then cached (the tries bits, unused on these, mark it).
+    if ((c & kTries) == kTries) return src[u];
+    src[u] = probe(u);
+    c |= kTries;
+    return src[u];
   };
   const long face[6] = {dir[0], dir[1], dir[2], dir[3], dir[4], dir[5]};
   auto attempt = [&](std::uint32_t w, int* sources) {
@@ -326,17 +331,17 @@ void World::compute_observable() {
   };
   std::vector<std::uint32_t> queue;
   auto visit = [&](std::uint32_t w) {
-    if ((cells_[w] & (kRest | kSeen)) != kRest) return;
-    auto t = tries.find(w);
-    if (t != tries.end() && t->second >= 3) return;
+    std::uint8_t& c = cells_[w];
+    if ((c & (kRest | kSeen)) != kRest) return;
+    if ((c & kTries) == kTries) return;  // tried three times
     int sources = 0;
     const std::uint32_t s = attempt(w, &sources);
     if (s == kNone) {
-      if (sources > 0) ++tries[w];  // no seen neighbour yet is not a try
+      if (sources > 0) c = static_cast<std::uint8_t>(c + kTry);  // no seen neighbour yet is not a try
       return;
     }
     src[w] = s;
-    cells_[w] |= kSeen;
+    c |= kSeen;
     queue.push_back(w);
   };
   for (std::uint32_t w : rest) visit(w);
@@ -353,7 +358,7 @@ void World::compute_observable() {
         std::uint8_t& c = cells_[row + static_cast<std::uint32_t>(x)];
         if (c & kSolid) continue;
         const bool seen = (c & kSeen) != 0;
-        c = static_cast<std::uint8_t>(c & ~(kSeen | kRest));
+        c = static_cast<std::uint8_t>(c & ~(kSeen | kRest | 0x30));
         if (!row_in_v || x < vlo[0] || x >= vhi[0] || entrance_.behind(grid_.center(x, y, z))) continue;
         ++candidates;
         if (seen) {

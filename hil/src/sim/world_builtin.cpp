@@ -54,6 +54,7 @@ void pocket(WorldBuilder& b, const Vec3& from, const Vec3& center, const Vec3& r
   room.rough_scale = 2.0;
   b.carve(room);
   b.carve(Shape::capsule(from, center, passage_r, 0.08));
+  b.add_landmark("pocket", center);
 }
 
 // A crack: a slot 0.6–0.7 m wide, too narrow for the drone, going `depth` into the rock and then
@@ -272,6 +273,7 @@ std::unique_ptr<World> hall_cluttered(const WorldOptions& o, std::string* error)
     b.carve(Shape::box({Vec3(dx - 2.5, hy + 1.0, 0), Vec3(dx + 4.5, hy + 7.5, 3.2)}));
     // A shelf inside it.
     b.fill(Shape::box({Vec3(dx - 1.5, hy + 5.5, 0), Vec3(dx + 2.5, hy + 6.5, 2.0)}));
+    b.add_landmark("pocket", Vec3(dx + 1.0, hy + 3.5, 1.6));
   }
   // Racks: three rows of blocks with gaps.
   const double rows[3] = {-8.0, 0.0, 8.0};

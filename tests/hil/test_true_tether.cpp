@@ -1,0 +1,160 @@
+// The true taut tether against analytic taut lengths: a wrap around one box edge (level and with a
+// height difference: the unfolded length), two edges, unwrapping on the way back, and a pocket
+// entered and left. Errors are printed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+
+#include "sim/true_tether.h"
+#include "sim/world.h"
+#include "sim_fixture.h"
+
+using namespace tape;
+using namespace tape::hil;
+
+namespace {
+
+void fly(TrueTether& t, const Vec3& a, const Vec3& b, double step = 0.1) {
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+  for (int i = 1; i <= n; ++i) t.step(a + (b - a) * (static_cast<double>(i) / n));
+}
+
+double cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// A 20 × 20 × 6 m room with a 4 × 4 m column from floor to ceiling, corner at (8, 8).
+std::unique_ptr<World> column_room(double res) {
+  return tape::test::box_world(Vec3(20, 20, 6), res, Vec3(4, 10, 3), {{Vec3(8, 8, -1), Vec3(12, 12, 7)}});
+}
+
+}  // namespace
+
+TEST(TrueTether, StraightLineOfSight) {
+  auto w = column_room(0.25);
+  ASSERT_TRUE(w);
+  TrueTether t(w->truth(), Vec3(4, 10, 3));
+  EXPECT_DOUBLE_EQ(t.length(), 0.0);
+  fly(t, Vec3(4, 10, 3), Vec3(4, 2, 3));
+  fly(t, Vec3(4, 2, 3), Vec3(16, 2, 2));
+  EXPECT_NEAR(t.length(), (Vec3(16, 2, 2) - Vec3(4, 10, 3)).norm(), 1e-9);
+  EXPECT_EQ(t.contact_count(), 0u);
+  EXPECT_EQ(t.polyline().size(), 2u);
+}
+
+TEST(TrueTether, WrapAroundOneEdge) {
+  for (double res : {0.25, 0.1}) {
+    auto w = column_room(res);
+    ASSERT_TRUE(w);
+    for (double dz : {0.0, 3.0}) {
+      const Vec3 home(4, 10, 1.5), drone(14, 6, 1.5 + dz);
+      TrueTether t(w->truth(), home);
+      const double t0 = cpu_s();
+      fly(t, home, Vec3(4, 4, 1.5 + dz));
+      fly(t, Vec3(4, 4, 1.5 + dz), Vec3(14, 4, 1.5 + dz));
+      fly(t, Vec3(14, 4, 1.5 + dz), drone);
+      const double us = 1e6 * (cpu_s() - t0) / static_cast<double>(t.stats().steps);
+      // Unfolded about the edge x = 8, y = 8: L = sqrt((|h - e| + |e - d|)² + dz²) in the plane.
+      const Eigen::Vector2d e(8, 8);
+      const double flat = (home.head<2>() - e).norm() + (e - drone.head<2>()).norm();
+      const double exact = std::hypot(flat, dz);
+      std::printf("edge wrap at %.2f m, dz %.1f: L %.4f, exact %.4f, error %+.4f m, %zu contact(s), %.1f us/step\n", res, dz,
+                  t.length(), exact, t.length() - exact, t.contact_count(), us);
+      EXPECT_NEAR(t.length(), exact, res) << "within a voxel";
+      EXPECT_GE(t.length(), exact - 1e-6) << "never shorter than the taut length";
+      ASSERT_EQ(t.contact_count(), 1u);
+      const Vec3 c = t.contacts()[0];
+      EXPECT_NEAR(c.x(), 8.0, 2 * res);
+      EXPECT_NEAR(c.y(), 8.0, 2 * res);
+      EXPECT_GE(t.max_length(), t.length());
+    }
+  }
+}
+
+TEST(TrueTether, TwoEdgesAndUnwrappingOnTheWayBack) {
+  auto w = column_room(0.25);
+  ASSERT_TRUE(w);
+  const Vec3 home(4, 10, 3), drone(16, 10, 3);
+  TrueTether t(w->truth(), home);
+  fly(t, home, Vec3(4, 4, 3));
+  fly(t, Vec3(4, 4, 3), Vec3(16, 4, 3));
+  fly(t, Vec3(16, 4, 3), drone);
+  const double exact = (Vec3(8, 8, 3) - home).norm() + 4.0 + (drone - Vec3(12, 8, 3)).norm();
+  std::printf("two edges: L %.4f, exact %.4f, error %+.4f m\n", t.length(), exact, t.length() - exact);
+  EXPECT_NEAR(t.length(), exact, 0.25);
+  EXPECT_EQ(t.contact_count(), 2u);
+  const double max_out = t.max_length();
+  // Back the same way: the tether unwraps to the straight line.
+  fly(t, drone, Vec3(16, 4, 3));
+  fly(t, Vec3(16, 4, 3), Vec3(4, 4, 3));
+  fly(t, Vec3(4, 4, 3), Vec3(5, 9, 3));
+  EXPECT_NEAR(t.length(), (Vec3(5, 9, 3) - home).norm(), 1e-9);
+  EXPECT_EQ(t.contact_count(), 0u);
+  EXPECT_DOUBLE_EQ(t.max_length(), max_out);
+  // Around the other side instead: the tether wraps the column the other way, not back.
+  TrueTether u(w->truth(), home);
+  fly(u, home, Vec3(4, 4, 3));
+  fly(u, Vec3(4, 4, 3), Vec3(16, 4, 3));
+  fly(u, Vec3(16, 4, 3), Vec3(16, 16, 3));
+  fly(u, Vec3(16, 16, 3), Vec3(6, 16, 3));
+  // Taut: home → (8, 8) → (12, 8) → (12, 12) → drone.
+  const double wrapped = (Vec3(8, 8, 3) - home).norm() + 4 + 4 + (Vec3(6, 16, 3) - Vec3(12, 12, 3)).norm();
+  std::printf("three edges (all the way round): L %.4f, exact %.4f, error %+.4f m\n", u.length(), wrapped, u.length() - wrapped);
+  EXPECT_NEAR(u.length(), wrapped, 0.3);
+  EXPECT_EQ(u.contact_count(), 3u);
+}
+
+TEST(TrueTether, APocketEnteredAndLeft) {
+  // A room with a side pocket behind a bend: x 0–12, y 0–8 plus a passage at x 9–11 going up
+  // from y = 8 to 14 and a chamber x 3–11, y 12–14 to the left of it.
+  WorldOptions o;
+  WorldBuilder b("pocket", {Vec3(-1, -1, -1), Vec3(13, 15, 5)}, o);
+  b.carve(Shape::box({Vec3(0, 0, 0), Vec3(12, 8, 4)}));
+  b.carve(Shape::box({Vec3(9, 7, 0), Vec3(11, 14, 4)}));
+  b.carve(Shape::box({Vec3(3, 12, 0), Vec3(11, 14, 4)}));
+  std::string err;
+  const Vec3 home(2, 2, 2);
+  auto w = b.build(home, std::nullopt, Entrance{}, -INFINITY, &err);
+  ASSERT_TRUE(w) << err;
+  TrueTether t(w->truth(), home);
+  fly(t, home, Vec3(10, 4, 2));
+  fly(t, Vec3(10, 4, 2), Vec3(10, 13, 2));
+  fly(t, Vec3(10, 13, 2), Vec3(4, 13, 2));
+  // In the chamber: wrapped round the passage's inner corner (9, 8) and the chamber's (9, 12).
+  const double inside = (Vec3(9, 8, 2) - home).norm() + 4.0 + (Vec3(4, 13, 2) - Vec3(9, 12, 2)).norm();
+  std::printf("pocket: inside L %.4f, exact %.4f, error %+.4f m, %zu contacts\n", t.length(), inside, t.length() - inside,
+              t.contact_count());
+  EXPECT_NEAR(t.length(), inside, 0.3);
+  EXPECT_EQ(t.contact_count(), 2u);
+  // Out again and to a point in the room: the tether is straight again.
+  fly(t, Vec3(4, 13, 2), Vec3(10, 13, 2));
+  fly(t, Vec3(10, 13, 2), Vec3(10, 6, 2));
+  fly(t, Vec3(10, 6, 2), Vec3(7, 5, 3));
+  std::printf("pocket: left, L %.4f, |home - drone| %.4f\n", t.length(), (Vec3(7, 5, 3) - home).norm());
+  EXPECT_NEAR(t.length(), (Vec3(7, 5, 3) - home).norm(), 1e-9);
+  EXPECT_EQ(t.contact_count(), 0u);
+}
+
+TEST(TrueTether, BoundedWorkAndSettle) {
+  auto w = column_room(0.25);
+  ASSERT_TRUE(w);
+  TrueTetherConfig c;
+  c.max_checks = 8;  // starved: converges over more steps
+  TrueTether t(w->truth(), Vec3(4, 10, 3), c);
+  fly(t, Vec3(4, 10, 3), Vec3(4, 4, 3));
+  fly(t, Vec3(4, 4, 3), Vec3(14, 4, 3));
+  t.step(Vec3(14, 6, 3));  // a big step: one step's work cannot finish
+  EXPECT_LE(t.stats().checks, 8 * t.stats().steps);
+  const double before = t.length();
+  t.settle(20000);
+  const double exact = (Vec3(8, 8, 3) - Vec3(4, 10, 3)).norm() + (Vec3(14, 6, 3) - Vec3(8, 8, 3)).norm();
+  EXPECT_LE(t.length(), before + 1e-12);
+  EXPECT_NEAR(t.length(), exact, 0.25);
+  t.reset(Vec3(1, 1, 1));
+  EXPECT_EQ(t.polyline().size(), 1u);
+  EXPECT_DOUBLE_EQ(t.max_length(), 0.0);
+}

@@ -1,0 +1,277 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "sim/world.h"
+#include "sim_fixture.h"
+
+using namespace tape;
+using namespace tape::hil;
+using tape::test::builtin;
+
+namespace {
+
+const char* kModest[] = {"stope-incline", "stope-narrow", "hall-cluttered"};
+
+std::size_t count_if_cells(const World& w, std::uint8_t mask, std::uint8_t value) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < w.grid().voxel_count(); ++i) n += (w.cell(static_cast<std::uint32_t>(i)) & mask) == value;
+  return n;
+}
+
+}  // namespace
+
+TEST(World, BuiltinNamesAndDescriptions) {
+  const auto names = builtin_world_names();
+  ASSERT_EQ(names.size(), 4u);
+  for (const auto& n : names) EXPECT_FALSE(builtin_world_description(n).empty()) << n;
+}
+
+TEST(World, SameSeedSameGridOtherSeedOtherDetails) {
+  for (const char* name : {"stope-narrow", "hall-cluttered"}) {
+    WorldOptions o;
+    std::string err;
+    auto a = make_builtin_world(name, o, &err);
+    auto b = make_builtin_world(name, o, &err);
+    o.seed = 2;
+    auto c = make_builtin_world(name, o, &err);
+    ASSERT_TRUE(a && b && c) << err;
+    EXPECT_EQ(a->hash(), b->hash()) << name;
+    EXPECT_NE(a->hash(), c->hash()) << name;
+    // The character stays: similar free volume (within 25 %), same grid.
+    EXPECT_EQ(a->grid().voxel_count(), c->grid().voxel_count());
+    EXPECT_NEAR(static_cast<double>(c->free_voxels()) / static_cast<double>(a->free_voxels()), 1.0, 0.25) << name;
+  }
+  EXPECT_EQ(builtin("stope-incline").hash(), builtin("stope-incline").hash());
+}
+
+TEST(World, HomeIsFreeConnectedAndInXi) {
+  for (const char* name : kModest) {
+    const World& w = builtin(name);
+    EXPECT_FALSE(w.solid_at(w.home())) << name;
+    EXPECT_TRUE(w.in_xi_at(w.home())) << name;
+    EXPECT_TRUE(w.notes().empty()) << name;
+    EXPECT_GT(w.free_voxels(), 100'000u) << name;
+    EXPECT_GT(w.xi_voxels(), w.free_voxels() / 2) << name;
+    // Every free voxel is connected to home: the flood found them all (a second count agrees).
+    EXPECT_EQ(count_if_cells(w, World::kSolid, 0), w.free_voxels()) << name;
+    EXPECT_EQ(count_if_cells(w, World::kXi, World::kXi), w.xi_voxels()) << name;
+    // The grid's outer layer is closed.
+    const auto& g = w.grid();
+    EXPECT_TRUE(w.solid(0, g.ny / 2, g.nz / 2) && w.solid(g.nx - 1, g.ny / 2, g.nz / 2));
+    EXPECT_TRUE(w.solid(-1, 0, 0));
+  }
+}
+
+TEST(World, VolumeHoldsTheCavityAndTheTunnelLeavesIt) {
+  for (const char* name : kModest) {
+    const World& w = builtin(name);
+    const auto& g = w.grid();
+    const Aabb& v = w.volume();
+    ASSERT_TRUE(v.valid());
+    ASSERT_TRUE(w.entrance().enabled) << name;
+    EXPECT_TRUE(v.contains(w.home())) << name;
+    EXPECT_FALSE(w.entrance().behind(w.home())) << name;
+    std::size_t outside_front = 0, tunnel_out = 0, tunnel_in_v_behind = 0;
+    for (std::uint32_t i = 0; i < g.voxel_count(); ++i) {
+      if (w.cell(i) & World::kSolid) continue;
+      const Vec3 c = g.center(i);
+      if (!w.entrance().behind(c) && !v.contains(c)) ++outside_front;
+      if (c.x() < v.lo.x()) ++tunnel_out;
+      if (v.contains(c) && w.entrance().behind(c)) ++tunnel_in_v_behind;
+    }
+    EXPECT_EQ(outside_front, 0u) << name << ": a free voxel in front of the entrance is outside V";
+    EXPECT_GT(tunnel_out, 1000u) << name << ": the tunnel continues out of V";
+    EXPECT_GT(tunnel_in_v_behind, 1000u) << name << ": V holds some tunnel behind the entrance (the frustum's job)";
+    // V's corners are voxel corners of the grid.
+    for (int k = 0; k < 3; ++k) {
+      const double q = (v.lo[k] - g.origin[k]) / g.resolution;
+      EXPECT_NEAR(q, std::round(q), 1e-9);
+    }
+  }
+}
+
+TEST(World, PocketsBehindNarrowPassagesAreReachable) {
+  for (const char* name : kModest) {
+    const World& w = builtin(name);
+    int pockets = 0;
+    for (const auto& [what, p] : w.landmarks()) {
+      if (what != "pocket") continue;
+      ++pockets;
+      EXPECT_TRUE(w.in_xi_at(p)) << name << ": pocket at " << p.transpose() << " is not in home's Ξ";
+    }
+    EXPECT_GE(pockets, 1) << name;
+  }
+}
+
+TEST(World, LMaxIsAtLeastTheFarthestStraightDistance) {
+  for (const char* name : kModest) {
+    const World& w = builtin(name);
+    const auto& g = w.grid();
+    double straight = 0;
+    for (std::uint32_t i = 0; i < g.voxel_count(); ++i)
+      if (w.cell(i) & World::kXi) straight = std::max(straight, (g.center(i) - w.home()).norm());
+    const auto& lm = w.l_max_info();
+    std::printf("%s: L_MAX %.2f m (grid %.2f), farthest straight distance over Xi %.2f m, %.3f s\n", name, w.l_max(),
+                lm.grid_max, straight, w.timings().l_max);
+    EXPECT_TRUE(std::isfinite(w.l_max()));
+    EXPECT_GE(w.l_max(), 0.98 * straight) << name;  // a geodesic is never shorter (grid slack: 2 %)
+    EXPECT_LE(w.l_max(), 1.6 * straight) << name;
+    EXPECT_LE(w.l_max(), lm.grid_max + 1e-9);
+    // The reported path is a path in Ξ from home to the farthest point, as long as L_MAX.
+    ASSERT_GE(lm.path.size(), 2u);
+    double len = 0;
+    for (std::size_t k = 1; k < lm.path.size(); ++k) len += (lm.path[k] - lm.path[k - 1]).norm();
+    EXPECT_NEAR(len, w.l_max(), 1e-6 * len + 1e-9);
+    EXPECT_NEAR((lm.path.front() - w.home()).norm(), 0.0, 1e-9);
+    for (const Vec3& p : lm.path) EXPECT_TRUE(w.in_xi_at(p)) << name;
+  }
+}
+
+TEST(World, ObservableVolumeIsFreeInVInFrontAndMostlyAll) {
+  for (const char* name : kModest) {
+    const World& w = builtin(name);
+    const auto& g = w.grid();
+    std::size_t xi_front = 0, front = 0;
+    for (std::uint32_t i = 0; i < g.voxel_count(); ++i) {
+      if (w.cell(i) & World::kSolid) continue;
+      const Vec3 c = g.center(i);
+      if (!w.volume().contains(c) || w.entrance().behind(c)) continue;
+      ++front;
+      xi_front += (w.cell(i) & World::kXi) != 0;
+    }
+    for (std::uint32_t i : w.observable()) {
+      ASSERT_FALSE(w.cell(i) & World::kSolid);
+      ASSERT_TRUE(w.cell(i) & World::kObservable);
+      ASSERT_FALSE(w.entrance().behind(g.center(i)));
+      ASSERT_TRUE(w.volume().contains(g.center(i)));
+    }
+    EXPECT_EQ(w.observable().size() + w.residual_voxels(), front) << name;
+    EXPECT_GE(w.observable().size(), xi_front);
+    // Only the cracks' bent ends are hidden: V_res is small.
+    EXPECT_LT(static_cast<double>(w.residual_voxels()), 0.005 * static_cast<double>(front)) << name;
+    std::printf("%s: observable %zu voxels, residual %zu, %.3f s\n", name, w.observable().size(), w.residual_voxels(),
+                w.timings().observable);
+  }
+  // The stopes have cracks too narrow to enter whose bent ends cannot be seen.
+  EXPECT_GT(builtin("stope-incline").residual_voxels(), 20u);
+  EXPECT_GT(builtin("stope-narrow").residual_voxels(), 20u);
+}
+
+TEST(World, CollisionViewsOfTheTruth) {
+  // A 10 × 8 × 4 room with a pillar in the middle.
+  auto w = tape::test::box_world(Vec3(10, 8, 4), 0.25, Vec3(2, 4, 2), {{Vec3(4.5, 3.5, 0), Vec3(5.5, 4.5, 4)}});
+  ASSERT_TRUE(w);
+  const auto& t = w->truth();
+  const auto& xi = w->xi();
+  EXPECT_TRUE(t.point_free(Vec3(2, 2, 2)));
+  EXPECT_FALSE(t.point_free(Vec3(5, 4, 2)));   // the pillar
+  EXPECT_FALSE(t.point_free(Vec3(-0.5, 4, 2))); // the wall
+  EXPECT_TRUE(t.segment_free(Vec3(1, 1, 1), Vec3(9, 1, 3)));
+  EXPECT_FALSE(t.segment_free(Vec3(2, 4, 2), Vec3(8, 4, 2)));
+  Vec3 free_end, blocked;
+  ASSERT_TRUE(t.first_blocked(Vec3(2, 4, 2), Vec3(8, 4, 2), &free_end, &blocked));
+  EXPECT_NEAR(free_end.x(), 4.5, 0.01);
+  EXPECT_FALSE(t.point_free(blocked));
+  EXPECT_FALSE(t.first_blocked(Vec3(1, 1, 1), Vec3(9, 1, 3), nullptr, nullptr));
+  EXPECT_FALSE(t.triangle_free(Vec3(2, 4, 2), Vec3(8, 2, 2), Vec3(8, 6, 2)));  // sweeps over the pillar
+  EXPECT_TRUE(t.triangle_free(Vec3(2, 1, 2), Vec3(8, 1, 2), Vec3(8, 3, 2)));
+  // Ξ: 0.5 m from the walls and the pillar.
+  EXPECT_TRUE(xi.point_free(Vec3(2, 2, 2)));
+  EXPECT_FALSE(xi.point_free(Vec3(0.2, 2, 2)));
+  EXPECT_FALSE(xi.point_free(Vec3(4.2, 4, 2)));
+  EXPECT_TRUE(t.point_free(Vec3(4.2, 4, 2)));
+  EXPECT_DOUBLE_EQ(t.resolution(), 0.25);
+  EXPECT_TRUE(t.bounds().contains(Vec3(5, 4, 2)));
+  // Ξ is the free space eroded by the planner's ball of radius r = 2 voxels.
+  const auto& g = w->grid();
+  std::size_t mismatches = 0;
+  for (int z = 2; z < g.nz - 2; ++z)
+    for (int y = 2; y < g.ny - 2; ++y)
+      for (int x = 2; x < g.nx - 2; ++x) {
+        if (w->solid(x, y, z)) continue;
+        bool ball_free = true;
+        for (int dz = -2; dz <= 2; ++dz)
+          for (int dy = -2; dy <= 2; ++dy)
+            for (int dx = -2; dx <= 2; ++dx)
+              if (dx * dx + dy * dy + dz * dz <= 4 && w->solid(x + dx, y + dy, z + dz)) ball_free = false;
+        const bool in_xi = (w->cell(g.index(x, y, z)) & World::kXi) != 0;
+        mismatches += in_xi != ball_free;
+      }
+  EXPECT_EQ(mismatches, 0u);
+  // L_MAX in the open room: to the far corner, around nothing.
+  const double corner = (Vec3(9.5, 7.5, 3.5) - Vec3(2, 4, 2)).norm();
+  EXPECT_NEAR(w->l_max(), corner, 0.05 * corner);
+}
+
+TEST(World, MapLimitsAreV) {
+  const World& w = builtin("stope-narrow");
+  const planner::MapLimits l = w.map_limits();
+  EXPECT_TRUE(planner::check_limits(l).ok) << planner::check_limits(l).message;
+  EXPECT_EQ(l.volume.lo, w.volume().lo);
+  EXPECT_DOUBLE_EQ(l.resolution, 0.25);
+  EXPECT_DOUBLE_EQ(l.robot_radius, 0.5);
+  EXPECT_DOUBLE_EQ(w.map_limits(0.5).resolution, 0.5);
+}
+
+TEST(World, BadInputsGiveOneLineErrors) {
+  auto expect_error = [](const std::string& name, const WorldOptions& o, const std::string& needle) {
+    std::string err;
+    auto w = make_world(name, o, &err);
+    EXPECT_FALSE(w) << name;
+    EXPECT_NE(err.find(needle), std::string::npos) << "error for " << name << ": " << err;
+    EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+  };
+  WorldOptions o;
+  expect_error("stope-wide", o, "unknown world 'stope-wide'");
+  expect_error("stope-wide", o, "stope-incline");
+  o.resolution = 0;
+  expect_error("stope-narrow", o, "field 'resolution'");
+  o.resolution = -1;
+  expect_error("stope-narrow", o, "field 'resolution'");
+  o.resolution = NAN;
+  expect_error("stope-narrow", o, "field 'resolution'");
+  o.resolution = 0.02;  // 2600 x 1300 x 1250 voxels
+  expect_error("stope-narrow", o, "max_voxels");
+  o = WorldOptions{};
+  o.max_voxels = 1000;
+  expect_error("hall-cluttered", o, "max_voxels");
+  o = WorldOptions{};
+  o.robot_radius = -0.1;
+  expect_error("stope-narrow", o, "robot_radius");
+  o.robot_radius = 5.0;
+  expect_error("stope-narrow", o, "robot_radius");
+  o = WorldOptions{};
+  o.sensor_range = 0;
+  expect_error("stope-narrow", o, "sensor_range");
+  o = WorldOptions{};
+  o.home = Vec3(0, 0, -0.5);  // under the tunnel floor
+  expect_error("stope-narrow", o, "not in free space");
+  o.home = Vec3(500, 0, 0);
+  expect_error("stope-narrow", o, "outside the world's grid");
+  o.home = Vec3(NAN, 0, 0);
+  expect_error("stope-narrow", o, "outside the world's grid");
+  // A degenerate builder box.
+  WorldBuilder b("flat", {Vec3(0, 0, 0), Vec3(10, 10, 0)}, WorldOptions{});
+  EXPECT_FALSE(b.ok());
+  EXPECT_NE(b.error().find("degenerate"), std::string::npos) << b.error();
+  std::string err;
+  EXPECT_FALSE(b.build(Vec3(1, 1, 0), std::nullopt, Entrance{}, 0, &err));
+  EXPECT_EQ(err, b.error());
+  // Home with no collision-free space around it: a 0.6 m slot.
+  WorldOptions so;
+  WorldBuilder slot("slot", {Vec3(-1, -1, -1), Vec3(5, 1.6, 3)}, so);
+  slot.carve(Shape::box({Vec3(0, 0, 0), Vec3(4, 0.6, 2)}));
+  EXPECT_FALSE(slot.build(Vec3(2, 0.3, 1), std::nullopt, Entrance{}, -INFINITY, &err));
+  EXPECT_NE(err.find("no collision-free configuration"), std::string::npos) << err;
+}
+
+TEST(World, HomeNearAWallStartsGeodesicsFromXi) {
+  auto w = tape::test::box_world(Vec3(10, 8, 4), 0.25, Vec3(0.2, 4, 2));
+  ASSERT_TRUE(w);
+  ASSERT_EQ(w->notes().size(), 1u);
+  EXPECT_NE(w->notes()[0].find("from the collision-free space"), std::string::npos);
+  EXPECT_GT(w->l_max(), 9.0);
+}
