@@ -13,3 +13,7 @@ if(TAPE_DESK_TOOLS)
   target_link_libraries(tape_hil PUBLIC PkgConfig::CAIRO assimp::assimp)
   target_compile_definitions(tape_hil PUBLIC TAPE_HAVE_DESK_TOOLS=1)
 endif()
+
+# The simulator crunches tens of millions of voxels: Debug builds (the sanitizer preset) compile
+# the library with -O1 too, or its tests would take minutes under ASan (still instrumented).
+target_compile_options(tape_hil PRIVATE $<$<CONFIG:Debug>:-O1>)

@@ -8,6 +8,10 @@ tape_test(test_hil_world_files SOURCES test_world_files.cpp LIBS tape::hil)
 tape_test(test_hil_mapper SOURCES test_mapper.cpp LIBS tape::hil)
 tape_test(test_hil_true_tether SOURCES test_true_tether.cpp LIBS tape::hil)
 tape_test(test_hil_draw SOURCES test_draw.cpp LIBS tape::hil)
+foreach(t test_hil_world test_hil_world_files test_hil_mapper test_hil_true_tether test_hil_draw)
+  target_compile_options(${t} PRIVATE $<$<CONFIG:Debug>:-O1>)  # voxel loops: as the library
+endforeach()
+set_tests_properties(test_hil_draw PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 # The large stope (25 M voxels) and the command's benchmark flight: host release only.
 tape_test(test_hil_world_large SOURCES test_world_large.cpp LIBS tape::hil LABELS slow)
 add_test(NAME tape_world_info COMMAND tape world info stope-narrow --compare-octomap --json -)

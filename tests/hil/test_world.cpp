@@ -30,7 +30,7 @@ TEST(World, BuiltinNamesAndDescriptions) {
 }
 
 TEST(World, SameSeedSameGridOtherSeedOtherDetails) {
-  for (const char* name : {"stope-narrow", "hall-cluttered"}) {
+  for (const char* name : {"stope-narrow"}) {  // all four: test_hil_world_large
     WorldOptions o;
     std::string err;
     auto a = make_builtin_world(name, o, &err);

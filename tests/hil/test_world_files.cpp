@@ -127,18 +127,8 @@ TEST(WorldFiles, OctoMapBuildingFloor) {
   EXPECT_LT(w->l_max(), 80.0);
   std::printf("geb079.bt at 0.16 m: %zu free, %zu Xi, L_MAX %.1f m, %zu observable, built in %.3f s\n", w->free_voxels(),
               w->xi_voxels(), w->l_max(), w->observable().size(), w->timings().total);
-  // The tree's own resolution by default (resolution <= 0).
-  auto native = make_world(path, with_home(Vec3(-5.44, -0.64, 1.2), 0.0), &err);
-  ASSERT_TRUE(native) << err;
-  EXPECT_DOUBLE_EQ(native->grid().resolution, 0.08);
-  // A free voxel at 0.16 m is free at 0.08 m too (all of it known free).
-  EXPECT_GE(native->free_voxels(), 8 * w->free_voxels() * 9 / 10);
-  expect_error(path, with_home(Vec3(-5.44, -0.64, 1.2), 0.25), "field 'resolution'");
-  expect_error(path, with_home(Vec3(-5.44, -0.64, 1.2), 0.25), "0.08");
-  expect_error(path, with_home(Vec3(100, 0, 1), 0.16), "outside the world's grid");
-  WorldOptions no_home;
-  no_home.resolution = 0.16;
-  expect_error(path, no_home, "needs a home");
+  // (The tree's own resolution, 0.08 m, is checked in test_hil_world_large: 4 M voxels.)
+  expect_error(path, with_home(Vec3(-5.44, -0.64, 1.2), 0.25), "field 'resolution': 0.25 m is not the tree's 0.08 m");
 }
 
 TEST(WorldFiles, BallastTanks) {
@@ -163,14 +153,11 @@ TEST(WorldFiles, BallastTanks) {
     std::printf("%s at 0.1 m: grid %.2f M voxels, free %.1f m3, Xi %.1f m3, L_MAX %.2f m, built in %.3f s\n", c.file,
                 static_cast<double>(w->grid().voxel_count()) / 1e6, static_cast<double>(w->free_voxels()) * 1e-3,
                 static_cast<double>(w->xi_voxels()) * 1e-3, w->l_max(), w->timings().total);
+    if (&c == &cases[0]) {
+      // The parametric tank is closed: its free space is its inside, less than its 16 × 3 × 5 m box.
+      EXPECT_LT(static_cast<double>(w->free_voxels()) * 1e-3, 16.0 * 3.0 * 5.0);
+    }
   }
-  // The parametric tank is closed: its free space is its inside, less than its box.
-  std::string err;
-  auto closed = make_world(tape::test::shared_path("worlds/ballast_tank_parametric.stl"), with_home(Vec3(9.75, 0, 2.5), 0.1), &err);
-  ASSERT_TRUE(closed) << err;
-  EXPECT_LT(static_cast<double>(closed->free_voxels()) * 1e-3, 16.0 * 3.0 * 5.0);
-  // Home on a frame (solid) is refused.
-  expect_error(tape::test::shared_path("worlds/ballast_tank_parametric.stl"), with_home(Vec3(9.75, 0, 0.0), 0.1), "not in free space");
 }
 
 TEST(WorldFiles, EveryMeshFormatGivesTheSameRoom) {

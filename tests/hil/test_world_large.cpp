@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "sim/mapper.h"
+#include "shared_data.h"
 #include "sim/world.h"
 
 using namespace tape;
@@ -44,4 +45,35 @@ TEST(WorldLarge, StopeLarge) {
               (m.total().cast_ms + m.total().tree_ms) / 5, m.total().cast_ms / 5, m.total().tree_ms / 5,
               static_cast<double>(m.total().updates()) / 5);
   EXPECT_GT(m.explored_fraction(), 0.2);
+}
+
+TEST(WorldLarge, EveryBuiltinIsDeterministic) {
+  for (const std::string& name : builtin_world_names()) {
+    if (name == "stope-large") continue;  // above
+    WorldOptions o;
+    std::string err;
+    auto a = make_builtin_world(name, o, &err);
+    auto b = make_builtin_world(name, o, &err);
+    o.seed = 7;
+    auto c = make_builtin_world(name, o, &err);
+    ASSERT_TRUE(a && b && c) << err;
+    EXPECT_EQ(a->hash(), b->hash()) << name;
+    EXPECT_NE(a->hash(), c->hash()) << name;
+    for (const auto& [what, p] : c->landmarks()) EXPECT_TRUE(c->in_xi_at(p)) << name << " seed 7: " << what;
+    EXPECT_TRUE(c->in_xi_at(c->home()));
+  }
+}
+
+TEST(WorldLarge, OctoMapAtItsOwnResolution) {
+  WorldOptions o;
+  o.resolution = 0;  // the tree's own
+  o.home = Vec3(-5.44, -0.64, 1.2);
+  o.robot_radius = 0.3;
+  std::string err;
+  auto w = make_world(tape::test::shared_path("worlds/geb079.bt"), o, &err);
+  ASSERT_TRUE(w) << err;
+  EXPECT_DOUBLE_EQ(w->grid().resolution, 0.08);
+  EXPECT_GT(w->l_max(), 25.0);
+  std::printf("geb079.bt at 0.08 m: grid %.1f M voxels, free %zu, L_MAX %.1f m, built in %.2f s\n",
+              static_cast<double>(w->grid().voxel_count()) / 1e6, w->free_voxels(), w->l_max(), w->timings().total);
 }
