@@ -132,6 +132,7 @@ TEST(WorldFiles, OctoMapBuildingFloor) {
 }
 
 TEST(WorldFiles, BallastTanks) {
+  if (!mesh_worlds_available()) GTEST_SKIP() << "built without the desk tools (assimp)";
   struct Case {
     const char* file;
     Vec3 home;
@@ -161,7 +162,7 @@ TEST(WorldFiles, BallastTanks) {
 }
 
 TEST(WorldFiles, EveryMeshFormatGivesTheSameRoom) {
-  if (!drawing_available()) GTEST_SKIP() << "built without the desk tools (assimp)";
+  if (!mesh_worlds_available()) GTEST_SKIP() << "built without the desk tools (assimp)";
   const std::string obj = temp_path("room.obj"), ply = temp_path("room.ply"), stla = temp_path("room_ascii.stl"),
                     stlb = temp_path("room_binary.stl");
   write(obj, obj_text());
@@ -227,7 +228,7 @@ TEST(WorldFiles, BadFilesGiveOneLineErrorsNamingTheFile) {
   write(other, "1 2 3\n");
   expect_error(other, o, "unsupported world file");
   expect_error("some/dir/world", o, "unsupported world file");
-  if (!drawing_available()) {
+  if (!mesh_worlds_available()) {
     const std::string obj = temp_path("room_nodesk.obj");
     write(obj, obj_text());
     expect_error(obj, o, "desk tools");

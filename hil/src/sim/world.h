@@ -227,6 +227,9 @@ class WorldBuilder {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
+// Mesh worlds need the desk tools (assimp); OctoMap files and built-ins work everywhere.
+bool mesh_worlds_available();
+
 // The built-in worlds: stope-incline, stope-narrow, stope-large, hall-cluttered.
 std::vector<std::string> builtin_world_names();
 // One line describing a built-in world.

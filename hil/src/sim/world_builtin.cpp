@@ -9,6 +9,7 @@
 // the character stay.
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "sim/world.h"
 #include "tape/rt/prng.h"
@@ -47,13 +48,20 @@ Shape tunnel(double x0, double x1, double half_w, double h, double rough) {
   return s;
 }
 
+// Shapes carved again after every fill, so no pillar or outgrowth (placed later, at random) can
+// plug a pocket's passage: pockets stay reachable for every seed.
+thread_local std::vector<Shape> g_keep_open;
+
 // A pocket: a chamber reached through a passage (a capsule from `from` to the chamber's centre).
 void pocket(WorldBuilder& b, const Vec3& from, const Vec3& center, const Vec3& radii, double passage_r,
             double rough) {
   Shape room = Shape::ellipsoid(center, radii, rough);
   room.rough_scale = 2.0;
+  const Shape passage = Shape::capsule(from, center, passage_r, 0.08);
   b.carve(room);
-  b.carve(Shape::capsule(from, center, passage_r, 0.08));
+  b.carve(passage);
+  g_keep_open.push_back(passage);
+  g_keep_open.push_back(Shape::ellipsoid(center, radii - Vec3::Constant(0.5), 0.0));
   b.add_landmark("pocket", center);
 }
 
@@ -72,6 +80,8 @@ void crack(WorldBuilder& b, const Vec3& mouth, const Vec3& into, const Vec3& alo
 }
 
 std::unique_ptr<World> finish(WorldBuilder& b, const Layout& l, const WorldOptions& o, std::string* error) {
+  for (const Shape& s : g_keep_open) b.carve(s);
+  g_keep_open.clear();
   return b.build(o.home ? *o.home : l.home, l.volume, l.entrance, l.cut_x, error);
 }
 

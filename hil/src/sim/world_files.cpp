@@ -47,6 +47,14 @@ Entrance entrance_of(const WorldOptions& o) {
 
 }  // namespace
 
+bool mesh_worlds_available() {
+#if defined(TAPE_HAVE_DESK_TOOLS)
+  return true;
+#else
+  return false;
+#endif
+}
+
 std::unique_ptr<World> make_world(const std::string& name_or_path, const WorldOptions& o, std::string* error) {
   const std::string ext = lower_ext(name_or_path);
   if (ext == ".bt" || ext == ".ot") return load_octomap_world(name_or_path, o, error);
