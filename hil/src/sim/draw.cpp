@@ -742,7 +742,7 @@ bool draw_box_plots(const BoxPlotChart& c, const std::string& png, const std::st
         lo = 0;
         hi = 1;
       }
-      const Scale sc = y_scale(lo, hi, lo >= 0);
+      const Scale sc = y_scale(lo, hi, false);
       auto Y = [&](double v) { return y0 + ph - ph * (v - sc.lo) / (sc.hi - sc.lo); };
       y_axis(cr, x0, y0, ph, sc, pw, g % static_cast<std::size_t>(ncols) == 0 ? c.y_label : "");
       text(cr, x0 + 0.5 * pw, y0 - 10, groups[g], 15, true, 0.5);
@@ -809,7 +809,12 @@ bool draw_box_plots(const BoxPlotChart& c, const std::string& png, const std::st
         cairo_restore(cr);
         char b[64];
         std::snprintf(b, sizeof b, "%s %.1f", c.reference_label.c_str(), *ref);
-        text(cr, x0 + pw - 4, Y(*ref) - 5, b, 12, false, 1.0);
+        const double tw = text_width(cr, b, 12);
+        cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
+        cairo_rectangle(cr, x0 + pw - tw - 8, Y(*ref) - 19, tw + 6, 15);
+        cairo_fill(cr);
+        color(cr, kInk);
+        text(cr, x0 + pw - 5, Y(*ref) - 7, b, 12, false, 1.0);
       }
     }
     // The key to the marks.
