@@ -35,6 +35,76 @@ Occupancy classify_node(const octomap::OcTree& tree, const octomap::OcTreeNode* 
 
 bool starts_with(const std::string& s, const char* p) { return s.rfind(p, 0) == 0; }
 
+// OctoMap's readers trust the data: a truncated or crafted body makes them read past the end and
+// recurse without bound (a stack overflow). These walk the serialised tree without building it,
+// iteratively, and accept it only if it ends where the data ends and nests at most 16 levels.
+// Binary (.bt): 2 bytes per inner node, two bits per child (01 occupied leaf, 10 free leaf,
+// 11 inner). Full (.ot, OcTree): a 4-byte float value and a child bitmask byte per node.
+constexpr int kMaxDepth = 16;
+
+bool check_binary_body(const std::string& d, std::size_t pos, std::size_t* nodes) {
+  struct Frame {
+    std::uint8_t codes[8];
+    int next;
+  };
+  Frame stack[kMaxDepth + 1];
+  int top = -1;
+  *nodes = 1;
+  auto open = [&](int depth) -> bool {
+    if (depth > kMaxDepth || pos + 2 > d.size()) return false;
+    const auto a = static_cast<std::uint8_t>(d[pos]), b = static_cast<std::uint8_t>(d[pos + 1]);
+    pos += 2;
+    Frame& f = stack[depth];
+    for (int i = 0; i < 4; ++i) {
+      f.codes[i] = static_cast<std::uint8_t>((a >> (2 * i)) & 3);
+      f.codes[i + 4] = static_cast<std::uint8_t>((b >> (2 * i)) & 3);
+    }
+    f.next = 0;
+    for (std::uint8_t c : f.codes) *nodes += c != 0;
+    top = depth;
+    return true;
+  };
+  if (!open(0)) return false;
+  while (top >= 0) {
+    Frame& f = stack[top];
+    while (f.next < 8 && f.codes[f.next] != 3) ++f.next;
+    if (f.next == 8) {
+      --top;
+      continue;
+    }
+    ++f.next;
+    if (top + 1 >= kMaxDepth || !open(top + 1)) return false;  // an inner node at depth 16
+  }
+  return pos == d.size();
+}
+
+bool check_full_body(const std::string& d, std::size_t pos, std::size_t* nodes) {
+  std::uint8_t mask[kMaxDepth + 1];
+  int next[kMaxDepth + 1];
+  int top = -1;
+  *nodes = 0;
+  auto open = [&](int depth) -> bool {
+    if (depth > kMaxDepth || pos + 5 > d.size()) return false;
+    mask[depth] = static_cast<std::uint8_t>(d[pos + 4]);
+    pos += 5;
+    next[depth] = 0;
+    ++*nodes;
+    top = depth;
+    return !(depth == kMaxDepth && mask[depth] != 0);
+  };
+  if (!open(0)) return false;
+  while (top >= 0) {
+    while (next[top] < 8 && !(mask[top] & (1u << next[top]))) ++next[top];
+    if (next[top] == 8) {
+      --top;
+      continue;
+    }
+    ++next[top];
+    if (!open(top + 1)) return false;
+  }
+  return pos <= d.size();  // an .ot may carry more after the tree
+}
+
 }  // namespace
 
 std::unique_ptr<octomap::OcTree> load_octree(const std::string& path, std::string* error) {
@@ -92,17 +162,29 @@ std::unique_ptr<octomap::OcTree> load_octree(const std::string& path, std::strin
     *error = path + ": field 'id': tree of type '" + id + "', the planner needs an OcTree";
     return nullptr;
   }
+  // The body, checked before OctoMap sees it.
+  const std::size_t body = static_cast<std::size_t>(f.tellg());
+  f.seekg(0, std::ios::end);
+  const auto total = static_cast<std::size_t>(f.tellg());
+  std::string data(total, '\0');
+  f.seekg(0);
+  f.read(data.data(), static_cast<std::streamsize>(total));
   f.close();
+  std::size_t counted = 0;
+  if (!(binary ? check_binary_body(data, body, &counted) : check_full_body(data, body, &counted))) {
+    *error = path + ": the tree data is truncated or malformed (checked before reading)";
+    return nullptr;
+  }
+  if (have_size && counted != size) {
+    *error = path + ": field 'size' says " + std::to_string(size) + " nodes, the data holds " +
+             std::to_string(counted);
+    return nullptr;
+  }
   try {
     if (binary) {
       auto tree = std::make_unique<octomap::OcTree>(res);
       if (!tree->readBinary(path)) {
         *error = path + ": the binary tree data could not be read";
-        return nullptr;
-      }
-      if (have_size && tree->size() != size) {
-        *error = path + ": field 'size' says " + std::to_string(size) + " nodes, the data holds " +
-                 std::to_string(tree->size());
         return nullptr;
       }
       return tree;

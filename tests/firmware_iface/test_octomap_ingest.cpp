@@ -154,7 +154,28 @@ TEST(OctomapIngest, BadFilesGiveOneLineNamingTheFile) {
   const std::string cut = temp_path("cut.bt");
   std::ofstream(cut, std::ios::binary) << all.substr(0, all.size() / 3);
   EXPECT_FALSE(fi::load_octree(cut, &err));
-  EXPECT_NE(err.find(cut), std::string::npos) << err;
+  EXPECT_NE(err.find(cut + ": the tree data is truncated or malformed"), std::string::npos) << err;
+
+  // A crafted body: every child an inner node, nesting past OctoMap's 16 levels (its reader would
+  // recurse until the stack overflows).
+  const std::string deep = temp_path("deep.bt");
+  std::ofstream(deep, std::ios::binary) << "# Octomap OcTree binary file\nid OcTree\nsize 99\nres 0.1\ndata\n"
+                                        << std::string(64, '\xff');
+  EXPECT_FALSE(fi::load_octree(deep, &err));
+  EXPECT_NE(err.find("truncated or malformed"), std::string::npos) << err;
+  // Trailing garbage after a valid body.
+  const std::string trailing = temp_path("trailing.bt");
+  std::ofstream(trailing, std::ios::binary) << all << "junk";
+  EXPECT_FALSE(fi::load_octree(trailing, &err));
+  // The size field must match the body.
+  std::string wrong_size = all;
+  const auto at = wrong_size.find("\nsize ");
+  ASSERT_NE(at, std::string::npos);
+  wrong_size.insert(at + 6, "1");
+  const std::string ws = temp_path("wrong_size.bt");
+  std::ofstream(ws, std::ios::binary) << wrong_size;
+  EXPECT_FALSE(fi::load_octree(ws, &err));
+  EXPECT_NE(err.find("field 'size'"), std::string::npos) << err;
 
   octomap::OcTree ok(0.1);
   ok.updateNode(0.05, 0.05, 0.05, true);

@@ -8,6 +8,8 @@ target_compile_options(tape_flags INTERFACE
   -Woverloaded-virtual -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
   -Wmisleading-indentation -Wundef
   $<$<CXX_COMPILER_ID:GNU>:-Wduplicated-cond -Wlogical-op>  # GCC only (clang: unknown options)
+  # GCC 12 reports -Wrestrict inside libstdc++'s std::string at -O3 (GCC PR 105329, a false positive).
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
   $<$<COMPILE_LANGUAGE:CXX>:-Wsuggest-override>
   -ffp-contract=off)
 if(TAPE_WERROR)
