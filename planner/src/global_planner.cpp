@@ -57,15 +57,23 @@ bool GlobalPlanner::init(rt::Carver& c, const GlobalLimits& l) {
   return true;
 }
 
-void GlobalPlanner::set_aside(std::uint32_t id, int cycles) {
+void GlobalPlanner::set_aside(const Vec3& viewpoint, int cycles) {
   const std::uint64_t until = cycle_index_ + static_cast<std::uint64_t>(cycles > 0 ? cycles : 1);
   for (Aside& a : aside_)
-    if (a.id == id) {
-      a.until = until;
+    if ((a.where - viewpoint).norm() <= kAsideRadius) {
+      if (a.until == UINT64_MAX) return;
+      a.until = ++a.count >= kMaxRetries ? UINT64_MAX : until;
       return;
     }
-  if (aside_.full()) aside_.erase_at(0);
-  aside_.push_back({id, until});
+  if (aside_.full()) {
+    for (std::size_t i = 0; i < aside_.size(); ++i)
+      if (aside_[i].until != UINT64_MAX) {
+        aside_.erase_at(i);
+        break;
+      }
+    if (aside_.full()) return;  // every place abandoned: nothing more to remember
+  }
+  aside_.push_back({viewpoint, until, 1});
 }
 
 void GlobalPlanner::reset(const Vec3& home, const FrontierFilters& filters) {
@@ -83,9 +91,6 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
                                          const rt::PhaseProbe& probe) {
   ++cycle_index_;
   out_ = GlobalOutput{};
-  for (std::size_t i = 0; i < aside_.size();)
-    if (aside_[i].until <= cycle_index_) aside_.swap_remove(i);
-    else ++i;
   const std::uint64_t losses_before = map.stats().xi_losses;
   out_.map_changes = static_cast<std::uint32_t>(map.apply(changes.data(), changes.size(), max_changes));
   if (map.stats().xi_losses != losses_before || config_.revalidate_budget > 0)
@@ -124,14 +129,25 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
   const double reach = config_.l_max * (1.0 - config_.tether_margin);
   for (std::size_t k = 0; k < clusters.size(); ++k) {
     const std::int32_t s = slot_of_[k];
-    bool set_aside = false;
-    if (s >= 0)
-      for (const Aside& a : aside_) set_aside |= a.id == roadmap_.slot_id(s);
-    if (s < 0 || set_aside || roadmap_.cost(Roadmap::kDrone, s) >= kUnreachable) {
-      ++out_.unreachable;
+    if (s < 0) {
+      ++out_.no_viewpoint;
       continue;
     }
-    if (static_cast<double>(roadmap_.home_distance(s)) > reach) {
+    const Vec3& vp = clusters[k].viewpoint;
+    int aside = 0;  // 1: for now, 2: for good
+    for (const Aside& a : aside_)
+      if (a.until > cycle_index_ && (a.where - vp).norm() <= kAsideRadius) aside = a.until == UINT64_MAX ? 2 : 1;
+    if (aside) {
+      ++(aside == 2 ? out_.abandoned : out_.set_aside);
+      continue;
+    }
+    // Not joined to the roadmap yet: the local planner may still find a way (RRT-Rope), so it
+    // stays in the tour with an estimated cost.
+    if (roadmap_.cost(Roadmap::kDrone, s) >= kUnreachable) ++out_.estimated;
+    // Out of the tether's reach: the tether to a point is at least the straight line from home
+    // (a lower bound, so nothing the tether could reach is given up; the roadmap's distances are
+    // upper bounds and would give up too much).
+    if ((vp - home_).norm() > reach) {
       ++out_.out_of_tether;
       continue;
     }
@@ -139,15 +155,21 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
     node_id_.push_back(static_cast<std::int32_t>(roadmap_.slot_id(s)) + 2);
   }
   const int n = static_cast<int>(node_cluster_.size());
-  out_.reachable = static_cast<std::uint32_t>(n - 2);
+  out_.reachable = static_cast<std::uint32_t>(n - 2);  // in the tour (estimated included)
   auto target = [&](int node) -> std::int32_t {
     const std::int32_t c = node_cluster_[static_cast<std::size_t>(node)];
     return c == -1 ? Roadmap::kDrone : c == -2 ? Roadmap::kHome : slot_of_[static_cast<std::size_t>(c)];
+  };
+  auto pos_of = [&](int node) -> Vec3 {
+    const std::int32_t c = node_cluster_[static_cast<std::size_t>(node)];
+    return c == -1 ? drone : c == -2 ? home_ : clusters[static_cast<std::size_t>(c)].viewpoint;
   };
   for (int i = 0; i < n; ++i) {
     cost_[i * n + i] = 0.0f;
     for (int j = i + 1; j < n; ++j) {
       float c = roadmap_.cost(target(i), target(j));
+      // Unjoined viewpoints: twice the straight line, so joined ones come first at equal distance.
+      if (c >= kUnreachable) c = 2.0f * static_cast<float>((pos_of(i) - pos_of(j)).norm());
       if (config_.selection == GoalSelection::kTetherTsp) {
         // gTAPE: charge the tether a leg is likely to add. A leg that moves along the home
         // distance (outwards or inwards) unwinds or winds the tether radially; the rest of its

@@ -51,7 +51,8 @@ TEST(GlobalPlanner, TourFromDroneThroughViewpointsToHome) {
   ASSERT_TRUE(out.have_goal);
   EXPECT_FALSE(out.return_home);
   EXPECT_GT(out.clusters, 3u);
-  EXPECT_EQ(out.reachable + out.unreachable + out.out_of_tether, out.clusters);
+  EXPECT_EQ(out.reachable + out.no_viewpoint + out.set_aside + out.abandoned + out.out_of_tether, out.clusters);
+  EXPECT_LT(out.estimated, out.reachable) << "most viewpoints are joined to the roadmap";
   EXPECT_GT(out.reachable, 3u);
   ASSERT_EQ(out.tour.size(), out.reachable + 2);
   EXPECT_EQ(out.tour.front(), drone);
@@ -121,7 +122,7 @@ TEST(GlobalPlanner, NearestAndBiggestBaselines) {
   EXPECT_EQ(g.gp.frontiers().clusters()[static_cast<std::size_t>(big.goal_cluster)].count, largest);
 }
 
-TEST(GlobalPlanner, SetAsideGoalIsSkippedThenReturns) {
+TEST(GlobalPlanner, SetAsideGoalIsSkippedThenReturnsThenIsAbandoned) {
   Room f;
   Global g;
   const Vec3 home(2, 10, 3), drone(12, 10, 3);
@@ -129,13 +130,19 @@ TEST(GlobalPlanner, SetAsideGoalIsSkippedThenReturns) {
   fly(g.gp, f.map, home, drone);
   const GlobalOutput first = g.gp.cycle(f.map, drone, {}, 0);
   ASSERT_TRUE(first.have_goal);
-  g.gp.set_aside(first.goal_id, 2);
+  g.gp.set_aside(first.goal, 2);
   const GlobalOutput second = g.gp.cycle(f.map, drone, {}, 0);
   EXPECT_NE(second.goal_id, first.goal_id);
-  EXPECT_EQ(second.unreachable, first.unreachable + 1);
+  EXPECT_EQ(second.set_aside, 1u);
+  EXPECT_EQ(second.reachable, first.reachable - 1);
   g.gp.cycle(f.map, drone, {}, 0);
   const GlobalOutput fourth = g.gp.cycle(f.map, drone, {}, 0);
-  EXPECT_EQ(fourth.unreachable, first.unreachable) << "back after its cycles";
+  EXPECT_EQ(fourth.set_aside, 0u) << "back after its cycles";
+  EXPECT_EQ(fourth.reachable, first.reachable);
+  for (int k = 1; k < GlobalPlanner::kMaxRetries; ++k) g.gp.set_aside(first.goal, 2);
+  for (int c = 0; c < 5; ++c) g.gp.cycle(f.map, drone, {}, 0);
+  EXPECT_EQ(g.gp.output().abandoned, 1u) << "the third time for good, and still counted";
+  EXPECT_EQ(g.gp.output().reachable, first.reachable - 1);
 }
 
 TEST(GlobalPlanner, DeterministicAndAllocationFree) {

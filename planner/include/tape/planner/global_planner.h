@@ -38,7 +38,7 @@ struct GlobalLimits {
 struct GlobalConfig {
   GoalSelection selection = GoalSelection::kTsp;
   double l_max = 1e9;            // the tether available, metres
-  double tether_margin = 0.05;   // viewpoints beyond (1 − margin) · l_max from home are out of reach
+  double tether_margin = 0.0;    // viewpoints farther than (1 − margin) · l_max from home are out of reach
   double tether_weight = 1.0;    // kTetherTsp: metres of cost per metre of extra tether
   std::int32_t tsp_kicks = 500;  // the TSP's deterministic work budget per cycle (~2 ms, tsp.h)
   int revalidate_budget = 64;    // roadmap edges re-checked per cycle after Ξ^E losses
@@ -48,7 +48,7 @@ enum class GlobalPhase : int { kMap = 0, kFrontier = 1, kCosts = 2, kTsp = 3 };
 
 struct GlobalOutput {
   bool have_goal = false;
-  bool return_home = false;      // no reachable frontier: the mission goes home
+  bool return_home = false;      // no frontier left to plan for: the mission goes home
   bool beyond_tether = false;    // ... because the tether cannot reach what is left
   Vec3 goal = Vec3::Zero();
   std::uint32_t goal_id = 0;     // stable viewpoint identity (Roadmap::slot_id)
@@ -58,7 +58,10 @@ struct GlobalOutput {
   double tour_length = 0.0;
   std::uint32_t clusters = 0;
   std::uint32_t reachable = 0;
-  std::uint32_t unreachable = 0;      // no viewpoint, or not connected yet: kept aside, retried
+  std::uint32_t no_viewpoint = 0;     // no Ξ^E point near the cluster: kept aside, retried
+  std::uint32_t estimated = 0;        // not yet joined to the roadmap: costs estimated (in the tour)
+  std::uint32_t set_aside = 0;        // the local planner found no path there lately
+  std::uint32_t abandoned = 0;        // … kMaxRetries times: not planned for again
   std::uint32_t out_of_tether = 0;    // reachable but farther from home than the tether allows
   std::uint32_t map_changes = 0;      // applied this cycle
   TspResult tsp;
@@ -82,10 +85,14 @@ class GlobalPlanner {
   const GlobalOutput& cycle(PlannerMap& map, const Vec3& drone, std::span<const VoxelChange> changes,
                             std::size_t max_changes, const rt::PhaseProbe& probe = {});
 
-  // Skips the viewpoint with this stable ID for `cycles` global cycles (the local planner found
-  // no path to it). At most kMaxAside at a time; the oldest is replaced. Counted in unreachable.
-  void set_aside(std::uint32_t viewpoint_id, int cycles);
-  static constexpr std::size_t kMaxAside = 16;
+  // Skips viewpoints within kAsideRadius of `viewpoint` for `cycles` global cycles (the local
+  // planner found no path there); the kMaxRetries-th time for the same place, for good (counted as
+  // abandoned in every later output, never silently). At most kMaxAside places; when full, the
+  // oldest temporary one is replaced.
+  void set_aside(const Vec3& viewpoint, int cycles);
+  static constexpr std::size_t kMaxAside = 64;
+  static constexpr int kMaxRetries = 3;
+  static constexpr double kAsideRadius = 1.0;
 
   const GlobalOutput& output() const { return out_; }
   const FrontierProcessor& frontiers() const { return frontier_; }
@@ -110,8 +117,9 @@ class GlobalPlanner {
   float* cost_ = nullptr;                   // max_nodes²
   std::uint64_t cycle_index_ = 0;
   struct Aside {
-    std::uint32_t id;
-    std::uint64_t until;
+    Vec3 where;
+    std::uint64_t until;  // UINT64_MAX: abandoned
+    int count;
   };
   rt::FixedVector<Aside, kMaxAside> aside_;
   GlobalOutput out_{};
