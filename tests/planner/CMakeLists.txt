@@ -1,1 +1,12 @@
 # planner tests arrive with the planner (issues 3 and 4).
+
+# The tether model and path planning (RRT-Rope, rope and tether shortcuts), tested against an exact
+# box world (support/box_world.h) and a slow string-pulling reference (support/string_pull.h).
+# The support library is shared with the benchmarks, so it must not link the allocation hooks.
+add_library(tape_planner_testworld STATIC support/box_world.cpp support/string_pull.cpp
+                                          support/random_world.cpp)
+target_link_libraries(tape_planner_testworld PUBLIC tape::planner tape::rt PRIVATE tape_flags)
+target_include_directories(tape_planner_testworld PUBLIC support)
+
+tape_test(test_planner_box_world SOURCES test_box_world.cpp LIBS tape_planner_testworld)
+tape_test(test_planner_tether SOURCES test_tether.cpp LIBS tape_planner_testworld)

@@ -1,0 +1,213 @@
+// The 3D taut-tether model (paper Alg. 1, with the swept-triangle check of DESIGN.md §6).
+//
+// The tether runs from home through a stack of contact points to the drone: CP(1) = home, CP(n)
+// the contact nearest the drone, each with its cumulative length along the tether
+// ("CP(n).cost()"), and L = CP(n).cost() + |CP(n) − drone|. Every new waypoint is reached in
+// sub-steps no longer than step_fraction × resolution; each sub-step
+//
+//  1. sweeps the last segment: the triangle (CP(n), previous drone, new drone) is the area the
+//     string crosses. Where it is not free, a bisection on the sweep parameter finds where the
+//     string first touches, and a contact is pushed there, at the wrapped edge or corner (within
+//     the bisection precision), and the sweep goes on from it. A chord-only check (Alg. 1 line
+//     13) would let the string jump across a bar lying in the swept area and change homotopy;
+//  2. multi-relaxation (lines 4–11): pops CP(n) while the triangle (CP(n−1), CP(n), drone) is
+//     free — the string slides off that contact;
+//  3. intermediate relaxation (lines 15–18): when CP(n) cannot be popped but the string can start
+//     to slip towards the drone (the triangle (CP(n−1), CP(n), RC(1)) with RC(1) one ray step
+//     from CP(n) towards the drone is free), CP(n) is popped and the drone is flown virtually
+//     along the ray CP(n) → drone, which re-wraps the obstacle where the string now rests. It
+//     recurses (the virtual flight may relax again) to max_relax_depth; the result is kept only
+//     if it is shorter;
+//  4. sliding (beyond Alg. 1, on by default): a frictionless string slides along the edge it
+//     wraps; Alg. 1's contacts stay where they were first touched. Each contact whose neighbour
+//     moved is moved to the length-minimising point along the world axes (the edges of voxels
+//     and of axis-aligned boxes) and towards its chord, as far as the swept triangles of both
+//     adjacent segments stay free; a contact that slid is dropped if the string no longer bends
+//     on it.
+// Every change of the string sweeps only areas that were tested free, so the modelled tether
+// stays homotopic to the flown trajectory, up to the tolerances left around contacts (sweep.h):
+// a ball of apex_fraction × resolution around a pivot, a band of band_fraction × resolution
+// along a side that moves.
+//
+// Bounded work: an update runs at most max_steps_per_update sub-steps (longer moves take longer
+// sub-steps, counted in stats().step_limit_hits); a sub-step at most max_wraps_per_step wraps of
+// at most max_bisections triangle pairs each, at most n pops, one intermediate relaxation per
+// recursion level, and at most max_slide_contacts slides of at most 4 × (slide_halvings + 1)
+// moves each. A sub-step therefore costs O(max_wraps·max_bisections + n + max_slide_contacts·
+// slide_halvings) collision queries plus O(n) arithmetic, n = contacts.
+//
+// Capacity: the stack holds limits.max_contacts contacts. When it is full, a new contact replaces
+// CP(n) and the replaced contact's share of the length is folded into the new one
+// (Contact::absorbed), so L stays right while the geometry of the dropped point is forgotten; a
+// folded length is never dropped later (it moves to a neighbour when its contact goes), so L is
+// conservative from then on. Counted in stats().contact_overflows and flagged by degraded().
+//
+// Memory: (1 + max_relax_depth) × max_contacts × sizeof(Contact) bytes from the memory plan, no
+// allocation after init. Not thread-safe; one model per thread.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "tape/planner/collision.h"
+#include "tape/planner/geometry.h"
+#include "tape/rt/memory_plan.h"
+
+namespace tape::planner {
+
+struct Contact {
+  Vec3 p = Vec3::Zero();
+  double cost = 0.0;      // tether length from home to p ("CP(n).cost()")
+  double absorbed = 0.0;  // length of contacts folded into this one when the stack was full
+};
+
+struct TetherLimits {
+  std::uint32_t max_contacts = 64;   // including home
+  std::uint32_t max_relax_depth = 2; // intermediate-relaxation recursion (0 disables it)
+};
+
+struct TetherConfig {
+  // false: Alg. 1 as printed (a contact only where the chord CP(n)→WP is blocked). For comparison
+  // only: it lets the tether jump across obstacles.
+  bool swept_check = true;
+  bool intermediate_relaxation = true;
+  bool slide = true;
+  double step_fraction = 0.5;           // sub-step length, × resolution
+  std::uint32_t max_steps_per_update = 512;
+  // Tolerances (sweep.h), × resolution. The ball left out around a pivot contact must exceed how
+  // far a fan from a contact placed at the bisection precision can clip its own obstacle; the band
+  // left out along a moved side must be much smaller than that ball, or a slide may cut a corner by
+  // the band and the next sweep from the contact hits the face beyond the ball (micro-contacts).
+  // A map whose triangle test is conservative by a margin needs apex_fraction above that margin.
+  double apex_fraction = 1e-4;
+  double band_fraction = 1e-6;
+  double bisection_precision = 1e-9;    // sweep bisection stops at this drone-end gap, × resolution
+  std::uint32_t max_bisections = 48;
+  std::uint32_t max_wraps_per_step = 8;
+  double ray_step_fraction = 1.0;       // RC(1) distance for intermediate relaxation, × resolution
+  std::uint32_t ray_points = 4;         // virtual waypoints along the ray (each a full sweep)
+  double slide_gain_fraction = 1e-5;    // a slide must shorten the tether by this, × resolution
+  std::uint32_t slide_halvings = 8;
+  std::uint32_t max_slide_contacts = 8; // contacts (from the drone backwards) slid per sub-step
+};
+
+// What one update() did.
+struct TetherUpdate {
+  double length = 0.0;       // L after the update
+  double max_length = 0.0;   // running maximum since reset()
+  double peak_length = 0.0;  // maximum of L over this update's sub-steps
+  std::uint32_t contacts = 1;
+  std::uint32_t steps = 0;
+  std::uint32_t pushed = 0;
+  std::uint32_t popped = 0;
+  std::uint32_t slid = 0;
+};
+
+// Counters since reset() (copied by copy_state_from()).
+struct TetherStats {
+  std::uint64_t updates = 0;
+  std::uint64_t steps = 0;
+  std::uint64_t wraps = 0;               // contacts pushed by the sweep
+  std::uint64_t relaxations = 0;         // contacts popped by multi-relaxation
+  std::uint64_t intermediate_tries = 0;  // Alg. 1 line 17 fired
+  std::uint64_t intermediate_kept = 0;   // ... and made the tether shorter
+  std::uint64_t slides = 0;
+  std::uint64_t removals = 0;            // interior contacts dropped after a slide
+  std::uint64_t contact_overflows = 0;   // stack full: new contact replaced CP(n)
+  std::uint64_t wrap_limit_hits = 0;     // sub-step ended with wraps left to do
+  std::uint64_t step_limit_hits = 0;     // update needed more than max_steps_per_update
+  std::uint64_t invalid_sweeps = 0;      // the last segment itself was blocked (map changed under
+                                         // the tether, or a waypoint inside an obstacle)
+  std::uint64_t queries = 0;             // collision queries issued
+};
+
+// The tether along a planned path, from the model's current state (predict()).
+struct TetherPrediction {
+  double max_length = 0.0;   // max L from the current position to the end of the path
+  double end_length = 0.0;   // L at the end
+  std::uint32_t end_contacts = 1;  // CP count at the end (home included)
+  bool degraded = false;     // a capacity was reached on the way
+  bool ok = false;           // false if the scratch model could not hold the state
+};
+
+class TetherModel {
+ public:
+  // Declares the model's memory ("tether.contacts", "tether.snapshots"). O(1).
+  static void plan(rt::MemoryPlan& plan, const TetherLimits& limits);
+  // Carves the declared memory; false if the carver fails. The model starts reset at the origin.
+  bool init(rt::Carver& carver, const TetherLimits& limits, const TetherConfig& config = {});
+  // Binds memory handed in directly: contacts must hold max_contacts and snapshots
+  // max_relax_depth × max_contacts Contacts. For tests and scratch copies. O(1).
+  void init(Contact* contacts, Contact* snapshots, const TetherLimits& limits,
+            const TetherConfig& config = {});
+  bool initialised() const { return contacts_ != nullptr; }
+
+  // One contact (home), drone at home, L = max L = 0, counters cleared. O(1).
+  void reset(const Vec3& home);
+  // The drone moved (in a straight line) from drone() to wp. `obstacles` is the space the tether
+  // can touch (occupied voxels; for TetherShortcut, the flight space Ξ^E). Time: see above.
+  TetherUpdate update(const CollisionSpace& obstacles, const Vec3& wp);
+
+  double length() const;
+  double max_length() const { return max_length_; }
+  // Home first, CP(n) last.
+  std::span<const Contact> contacts() const { return {contacts_, size_}; }
+  std::size_t contact_count() const { return size_; }
+  const Vec3& home() const { return contacts_[0].p; }
+  const Vec3& drone() const { return drone_; }
+  bool degraded() const { return stats_.contact_overflows > 0 || stats_.wrap_limit_hits > 0; }
+  const TetherStats& stats() const { return stats_; }
+  const TetherConfig& config() const { return config_; }
+  void set_config(const TetherConfig& c) { config_ = c; }
+  std::uint32_t capacity() const { return max_contacts_; }
+
+  // Makes this model a copy of `other`'s state (contacts, drone, max L, counters); its own limits
+  // and config stay. False, leaving this model reset at other's home, if other holds more contacts
+  // than this model can. O(contacts).
+  bool copy_state_from(const TetherModel& other);
+
+  // The tether along a planned path T from the current state, without changing this model: the
+  // state is copied into `scratch` (initialised by the caller with at least this capacity), which
+  // is then flown along `path` (path[0] is the first waypoint after drone()). Returns max L along
+  // T (including the current L), L and the CP count at the end of T. Time: O(contacts) plus one
+  // update() per path point. Memory: none beyond scratch.
+  TetherPrediction predict(const CollisionSpace& obstacles, std::span<const Vec3> path,
+                           TetherModel& scratch) const;
+
+ private:
+  struct StepCounts {
+    std::uint32_t pushed = 0, popped = 0, slid = 0;
+  };
+  void step(const CollisionSpace& s, const Vec3& target, std::uint32_t depth, StepCounts& c);
+  void sweep_to(const CollisionSpace& s, const Vec3& target, StepCounts& c);
+  void chord_to(const CollisionSpace& s, const Vec3& target, StepCounts& c);
+  bool relax(const CollisionSpace& s, StepCounts& c);
+  bool intermediate(const CollisionSpace& s, std::uint32_t depth, StepCounts& c);
+  void slide_chain(const CollisionSpace& s, StepCounts& c);
+  bool slide_one(const CollisionSpace& s, std::size_t i);
+  bool move_free(const CollisionSpace& s, const Vec3& a, const Vec3& x, const Vec3& y,
+                 const Vec3& b, double rb);
+  void push_contact(const Vec3& p);
+  void pop_contact();
+  void erase_contact(std::size_t i);
+  void recompute_costs(std::size_t from);
+  bool sweep(const CollisionSpace& s, const Vec3& pivot, const Vec3& p, const Vec3& q, double rp,
+             double re);
+
+  Contact* contacts_ = nullptr;
+  Contact* snapshots_ = nullptr;
+  std::uint32_t max_contacts_ = 0;
+  std::uint32_t max_depth_ = 0;
+  std::size_t size_ = 0;
+  Vec3 drone_ = Vec3::Zero();
+  double max_length_ = 0.0;
+  TetherConfig config_{};
+  TetherStats stats_{};
+  // Per-update scale, from obstacles.resolution().
+  double res_ = 1.0;
+  double r_ = 0.0;       // apex ball
+  double band_ = 0.0;    // band along moved sides
+};
+
+}  // namespace tape::planner

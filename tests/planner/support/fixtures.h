@@ -1,0 +1,29 @@
+// Test fixtures that own the memory of planner components (the flight code carves it from one
+// MemoryPlan block; tests just want one object).
+#pragma once
+
+#include "tape/planner/tether.h"
+#include "tape/rt/assert.h"
+#include "tape/rt/memory_plan.h"
+
+namespace tape::test {
+
+// A TetherModel with its own memory block.
+struct OwnedTether {
+  rt::MemoryBlock block;
+  planner::TetherModel model;
+
+  explicit OwnedTether(const planner::TetherLimits& limits = {},
+                       const planner::TetherConfig& config = {}) {
+    rt::MemoryPlan plan;
+    planner::TetherModel::plan(plan, limits);
+    block = rt::MemoryBlock::allocate(plan.total_bytes());
+    rt::Carver carver(plan, block);
+    TAPE_ASSERT(model.init(carver, limits, config));
+    TAPE_ASSERT(carver.complete());
+  }
+  planner::TetherModel* operator->() { return &model; }
+  const planner::TetherModel* operator->() const { return &model; }
+};
+
+}  // namespace tape::test
