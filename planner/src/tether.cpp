@@ -29,14 +29,12 @@ double bend(const Vec3& a, const Vec3& x, const Vec3& b) { return distance(a, x)
 
 void TetherModel::plan(rt::MemoryPlan& plan, const TetherLimits& limits) {
   plan.add<Contact>("tether.contacts", limits.max_contacts);
-  plan.add<Contact>("tether.snapshots",
-                    static_cast<std::size_t>(limits.max_relax_depth) * limits.max_contacts);
+  plan.add<Contact>("tether.snapshots", snapshot_levels(limits) * limits.max_contacts);
 }
 
 bool TetherModel::init(rt::Carver& carver, const TetherLimits& limits, const TetherConfig& config) {
   Contact* c = carver.take<Contact>("tether.contacts", limits.max_contacts);
-  Contact* s = carver.take<Contact>(
-      "tether.snapshots", static_cast<std::size_t>(limits.max_relax_depth) * limits.max_contacts);
+  Contact* s = carver.take<Contact>("tether.snapshots", snapshot_levels(limits) * limits.max_contacts);
   if (c == nullptr || s == nullptr) return false;
   init(c, s, limits, config);
   return true;
@@ -45,7 +43,7 @@ bool TetherModel::init(rt::Carver& carver, const TetherLimits& limits, const Tet
 void TetherModel::init(Contact* contacts, Contact* snapshots, const TetherLimits& limits,
                        const TetherConfig& config) {
   TAPE_ASSERT(contacts != nullptr && limits.max_contacts >= 2);
-  TAPE_ASSERT(snapshots != nullptr || limits.max_relax_depth == 0);
+  TAPE_ASSERT(snapshots != nullptr);
   contacts_ = contacts;
   snapshots_ = snapshots;
   max_contacts_ = limits.max_contacts;
@@ -55,7 +53,7 @@ void TetherModel::init(Contact* contacts, Contact* snapshots, const TetherLimits
 }
 
 void TetherModel::reset(const Vec3& home) {
-  contacts_[0] = Contact{home, 0.0, 0.0};
+  contacts_[0] = Contact{home, 0.0, 0.0, 0};
   size_ = 1;
   drone_ = home;
   max_length_ = 0.0;
@@ -93,6 +91,7 @@ TetherUpdate TetherModel::update(const CollisionSpace& obstacles, const Vec3& wp
   res_ = res > 0.0 ? res : 1.0;
   r_ = config_.apex_fraction * res_;
   band_ = config_.band_fraction * res_;
+  standoff_ = config_.standoff_fraction * res_;
   ++stats_.updates;
 
   const Vec3 start = drone_;
@@ -191,9 +190,10 @@ void TetherModel::sweep_to(const CollisionSpace& s, const Vec3& target, StepCoun
         hi = mid;
     }
     if (lo == 0.0 && !sweep(s, pv, d0, d0, r_, 0.0)) {
-      // The string's own last segment is blocked: nothing to bisect against.
-      ++stats_.invalid_sweeps;
-      break;
+      // The string's own last segment is already blocked just beyond the apex ball: its contact
+      // had slid off the corner (the string lifted off while the drone was on the other side)
+      // and the drone swung back. Wrap where it clips — the drone-side exit is that corner.
+      ++stats_.rewraps;
     }
     const Vec3 dlo = d0 + lo * dd;
     const Vec3 dhi = d0 + hi * dd;
@@ -230,6 +230,7 @@ void TetherModel::sweep_to(const CollisionSpace& s, const Vec3& target, StepCoun
       if (s.point_free(mid) && s.first_blocked(mid, a, &fe3, &bl3)) tau = distance(fe3, pv) / ul;
     }
     push_contact(pv + tau * (dlo - pv));
+    stand_off(s, size_ - 1, dlo);
     ++c.pushed;
     ++stats_.wraps;
     d0 = dlo;
@@ -265,7 +266,8 @@ bool TetherModel::intermediate(const CollisionSpace& s, std::uint32_t depth, Ste
   if (!sweep(s, last, cur, rc1, r_, band_)) return false;
   ++stats_.intermediate_tries;
 
-  Contact* snap = snapshots_ + static_cast<std::size_t>(depth) * max_contacts_;
+  // Level 0 belongs to unfold_axis (sliding runs only at depth 0, after intermediate relaxation).
+  Contact* snap = snapshots_ + static_cast<std::size_t>(depth + 1) * max_contacts_;
   const std::size_t snap_size = size_;
   for (std::size_t i = 0; i < size_; ++i) snap[i] = contacts_[i];
   const double before = length();
@@ -292,77 +294,234 @@ bool TetherModel::intermediate(const CollisionSpace& s, std::uint32_t depth, Ste
   return false;
 }
 
-// Slides CP(n), then CP(n−1), … while each one moved, dropping those the string no longer bends on.
+// Sliding, after the sweep and relaxations of a sub-step: slide_passes Gauss–Seidel passes from
+// the drone back, each contact dropped if the string no longer bends on it. The gain of a slide is
+// computed in closed form before any collision query, so contacts with nothing to gain cost
+// arithmetic only.
 void TetherModel::slide_chain(const CollisionSpace& s, StepCounts& c) {
+  for (std::uint32_t pass = 0; pass < config_.slide_passes && size_ > 1; ++pass)
+    if (!slide_pass(s, c)) break;
+}
+
+bool TetherModel::slide_pass(const CollisionSpace& s, StepCounts& c) {
   std::size_t lowest = size_;
   std::size_t i = size_ - 1;
-  for (std::uint32_t k = 0; i >= 1 && k < config_.max_slide_contacts; ++k, --i) {
-    if (!slide_one(s, i)) break;
+  for (std::uint32_t n = 0; i >= 1 && n < config_.max_slide_contacts; ++n) {
+    // Coincident contacts (a run unfolded onto the same point of an edge the string came back
+    // to, or a slide onto a neighbour) are one contact; a degenerate segment would also stop
+    // every slide next to it.
+    // The newer of the two (nearer the drone) was placed for the current geometry: keep it.
+    if (i >= 2 && distance(contacts_[i].p, contacts_[i - 1].p) < 2.0 * r_) {
+      erase_contact(i - 1);
+      ++c.popped;
+      ++stats_.removals;
+      lowest = std::min(lowest, i - 1);
+      --i;
+      continue;
+    }
+    if (distance(contacts_[i].p, contacts_[i - 1].p) < 2.0 * r_) {  // on home
+      erase_contact(i);
+      ++c.popped;
+      ++stats_.removals;
+      lowest = std::min(lowest, i);
+      if (i >= size_) i = size_ - 1;
+      continue;
+    }
+    const Slide r = slide_one(s, i);
+    if (!r.moved && !r.inserted_left && !r.inserted_right) {
+      --i;
+      continue;
+    }
     ++c.slid;
     ++stats_.slides;
-    lowest = i;
+    lowest = std::min(lowest, i);
+    if (r.inserted_left || r.inserted_right) c.pushed += r.inserted_left + r.inserted_right;
+    if (r.inserted_left) continue;  // the new contact is at i now: slide it next
     const Vec3 b = i + 1 == size_ ? drone_ : contacts_[i + 1].p;
     if (sweep(s, contacts_[i - 1].p, contacts_[i].p, b, r_, band_)) {
       erase_contact(i);
       ++c.popped;
       ++stats_.removals;
     }
+    --i;
   }
   if (lowest < size_) recompute_costs(lowest);
+  return lowest < size_;
 }
 
-// Moves contact i to shorten |CP(i−1) − CP(i)| + |CP(i) − next|: along each world axis to the
-// one-dimensional optimum (closed form), halving the move until both swept triangles are free;
-// once it moved, also towards its chord.
-bool TetherModel::slide_one(const CollisionSpace& s, std::size_t i) {
+// Moves contact i to shorten |CP(i−1) − CP(i)| + |CP(i) − next|: along each world axis (the edges
+// of voxels and axis-aligned boxes) and towards its chord, to the one-dimensional optimum (closed
+// form) or as far towards it as the swept triangles of both segments allow (bisection: the swept
+// area only grows with the move). Where a swept triangle is blocked away from the contact's own
+// obstacle, the neighbouring segment has come to rest on an edge: a contact is inserted where it
+// touches, as the sweep does for the drone's segment. A direction blocked at once by the
+// contact's own obstacle is remembered (Contact::stuck) until the contact moves.
+TetherModel::Slide TetherModel::slide_one(const CollisionSpace& s, std::size_t i) {
+  Slide out;
   const Vec3 a = contacts_[i - 1].p;
   const bool is_top = i + 1 == size_;
   const Vec3 b = is_top ? drone_ : contacts_[i + 1].p;
   const double rb = is_top ? 0.0 : r_;
   Vec3 x = contacts_[i].p;
-  if (distance(a, x) < 2.0 * r_ || distance(x, b) < 2.0 * r_) return false;
+  if (distance(a, x) < 2.0 * r_ || distance(x, b) < 2.0 * r_) return out;
   const double min_gain = config_.slide_gain_fraction * res_;
   double f0 = bend(a, x, b);
-  bool moved = false;
   for (int k = 0; k < 4; ++k) {
     Vec3 d = Vec3::Zero();
     if (k < 3) {
       d[k] = 1.0;
     } else {
-      if (!moved) break;
       const Vec3 g = (x - a).normalized() + (x - b).normalized();
       const double gn = g.norm();
-      if (gn < 1e-12) break;
+      if (gn < 1e-9) break;
       d = -g / gn;
     }
-    double t = line_optimum(a, b, x, d);
-    for (std::uint32_t h = 0; h <= config_.slide_halvings; ++h, t *= 0.5) {
-      const Vec3 y = x + t * d;
-      const double f1 = bend(a, y, b);
-      if (f0 - f1 < min_gain) break;  // convex along the line: shorter moves gain less
-      if (move_free(s, a, x, y, b, rb)) {
-        x = y;
-        f0 = f1;
-        moved = true;
-        break;
+    const double t = line_optimum(a, b, x, d);
+    if (f0 - bend(a, x + t * d, b) < min_gain) continue;
+    const std::uint8_t bit = static_cast<std::uint8_t>(1u << (k < 3 ? 2 * k + (t < 0 ? 1 : 0) : 6));
+    if (contacts_[i].stuck & bit) continue;
+    if (move_free(s, a, x, x + t * d, b, rb)) {
+      x += t * d;
+      f0 = bend(a, x, b);
+      out.moved = true;
+      continue;
+    }
+    // Blocked somewhere: probe one apex radius first (the common case is the contact's own
+    // obstacle, which needs no bisection), then bisect the largest free move.
+    const double probe = t > 0 ? std::min(t, r_) : std::max(t, -r_);
+    double lo = 0.0, hi = probe;
+    ++stats_.queries;
+    if (!s.segment_free(x, x + probe * d)) {
+      // Into its own obstacle: remember, until the contact moves.
+      contacts_[i].stuck |= bit;
+      continue;
+    }
+    if (move_free(s, a, x, x + probe * d, b, rb)) {
+      lo = probe;
+      hi = t;
+      for (std::uint32_t it = 0; it < config_.max_bisections && std::abs(hi - lo) > band_; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (move_free(s, a, x, x + mid * d, b, rb) ? lo : hi) = mid;
       }
     }
+    const Vec3 xold = x;
+    const Vec3 ylo = x + lo * d;
+    const Vec3 yhi = x + hi * d;
+    if (f0 - bend(a, ylo, b) >= min_gain) {
+      x = ylo;
+      f0 = bend(a, x, b);
+      out.moved = true;
+    }
+    // A neighbouring segment touches an obstacle: insert the contact where.
+    Vec3 q;
+    bool ins = false;
+    if (config_.slide_wraps && !sweep(s, b, xold, yhi, rb, band_) && touch(s, b, rb, x, yhi, &q)) {
+      contacts_[i].p = x;
+      if (insert_contact(i + 1, q)) {
+        out.inserted_right = ins = true;
+        stand_off(s, i + 1, i + 2 == size_ ? drone_ : contacts_[i + 2].p);
+        ++stats_.wraps;
+      }
+    }
+    if (config_.slide_wraps && !sweep(s, a, xold, yhi, r_, band_) && touch(s, a, r_, x, yhi, &q)) {
+      contacts_[i].p = x;
+      if (insert_contact(i, q)) {
+        out.inserted_left = ins = true;
+        stand_off(s, i, contacts_[i + 1].p);
+        ++stats_.wraps;
+      }
+    }
+    if (ins) {
+      const std::size_t self = out.inserted_left ? i + 1 : i;
+      contacts_[self].stuck = 0;
+      recompute_costs(i);
+      return out;
+    }
   }
-  if (moved) contacts_[i].p = x;
-  return moved;
+  if (out.moved) {
+    contacts_[i].p = x;
+    contacts_[i].stuck = 0;
+    stand_off(s, i, b);  // a move towards a face ends at the bisection precision from it
+  }
+  return out;
 }
 
+// Where the swept triangle (pivot, x → yhi) first meets an obstacle: the last free point seen from
+// the moving end, carried over to the free segment ylo → pivot. False if that is at the moving
+// contact itself (its own obstacle) or within the pivot's ball.
+bool TetherModel::touch(const CollisionSpace& s, const Vec3& pivot, double rp, const Vec3& ylo,
+                        const Vec3& yhi, Vec3* q) {
+  const Vec3 u = pivot - yhi;
+  const double l = u.norm();
+  if (l <= rp + 10.0 * r_) return false;
+  Vec3 fe, bl;
+  stats_.queries += 2;
+  if (!s.first_blocked(yhi, pivot - (rp / l) * u, &fe, &bl)) return false;
+  const double f = distance(fe, yhi) / l;
+  *q = ylo + f * (pivot - ylo);
+  return distance(*q, ylo) > 10.0 * r_ && distance(*q, pivot) > rp + r_ && s.point_free(*q);
+}
+
+// A slide x → y of the contact between a and b: the segment it moves along, both swept triangles
+// (tolerance: a's apex ball, a band along x→y) and the resulting segments (only small end balls:
+// without this, repeated slides could each clip an obstacle inside the band left at their start
+// and ratchet a segment into it).
 bool TetherModel::move_free(const CollisionSpace& s, const Vec3& a, const Vec3& x, const Vec3& y,
                             const Vec3& b, double rb) {
   ++stats_.queries;
   if (!s.segment_free(x, y)) return false;
-  return sweep(s, a, x, y, r_, band_) && sweep(s, b, x, y, rb, band_);
+  if (!sweep(s, a, x, y, r_, band_) || !sweep(s, b, x, y, rb, band_)) return false;
+  return segment_clear(s, a, y, r_, band_) && segment_clear(s, y, b, band_, rb);
+}
+
+bool TetherModel::segment_clear(const CollisionSpace& s, const Vec3& p, const Vec3& q, double rp,
+                                double rq) {
+  const Vec3 d = q - p;
+  const double l = d.norm();
+  if (l <= rp + rq) return true;
+  ++stats_.queries;
+  return s.segment_free(p + (rp / l) * d, q - (rq / l) * d);
+}
+
+bool TetherModel::insert_contact(std::size_t at, const Vec3& p) {
+  TAPE_DASSERT(at >= 1 && at <= size_);
+  if (size_ == max_contacts_) {
+    ++stats_.contact_overflows;
+    return false;
+  }
+  for (std::size_t k = size_; k > at; --k) contacts_[k] = contacts_[k - 1];
+  contacts_[at] = Contact{p, 0.0, 0.0, 0};
+  ++size_;
+  return true;
+}
+
+void TetherModel::stand_off(const CollisionSpace& s, std::size_t i, const Vec3& next) {
+  if (standoff_ <= 0.0 || i < 1 || i >= size_) return;
+  const Vec3 a = contacts_[i - 1].p;
+  const Vec3 x = contacts_[i].p;
+  // Away from every face within the standoff along the axes (the faces of voxels and of
+  // axis-aligned boxes); a contact at least that clear is left alone, so this is idempotent.
+  Vec3 push = Vec3::Zero();
+  for (int k = 0; k < 3; ++k) {
+    Vec3 e = Vec3::Zero();
+    e[k] = standoff_;
+    stats_.queries += 2;
+    if (!s.point_free(x + e)) push[k] -= standoff_;
+    if (!s.point_free(x - e)) push[k] += standoff_;
+  }
+  if (push.isZero()) return;
+  const Vec3 y = x + push;
+  stats_.queries += 1;
+  if (!s.point_free(y)) return;
+  const bool top = i + 1 == size_;
+  if (!segment_clear(s, a, y, r_, band_) || !segment_clear(s, y, next, band_, top ? 0.0 : r_)) return;
+  contacts_[i].p = y;
 }
 
 void TetherModel::push_contact(const Vec3& p) {
   if (size_ < max_contacts_) {
     const Contact& t = contacts_[size_ - 1];
-    contacts_[size_] = Contact{p, t.cost + distance(t.p, p), 0.0};
+    contacts_[size_] = Contact{p, t.cost + distance(t.p, p), 0.0, 0};
     ++size_;
     return;
   }
@@ -373,6 +532,7 @@ void TetherModel::push_contact(const Vec3& p) {
   t.absorbed += distance(prev.p, t.p) + distance(t.p, p) - distance(prev.p, p);
   t.cost += distance(t.p, p);
   t.p = p;
+  t.stuck = 0;
   ++stats_.contact_overflows;
 }
 

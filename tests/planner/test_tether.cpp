@@ -177,8 +177,9 @@ TEST(Tether, RelaxesFullyAfterAPocket) {
   fly(t.model, w, {Vec3(3, 0, 2), Vec3(9, 1.5, 3)});
   // Deep in the pocket's upper corner the string bends round the mouth's upper edge (5, 2).
   ASSERT_EQ(t->contact_count(), 2u);
-  EXPECT_NEAR(t->contacts()[1].p.x(), 5.0, 1e-6);
-  EXPECT_NEAR(t->contacts()[1].p.y(), 2.0, 1e-6);
+  // (the contact sits at the standoff, 1e-5 × resolution, off the corner)
+  EXPECT_NEAR(t->contacts()[1].p.x(), 5.0, 1e-5);
+  EXPECT_NEAR(t->contacts()[1].p.y(), 2.0, 1e-5);
   const double deep = t->length();
   fly(t.model, w, {Vec3(9, -1.5, 2), Vec3(3, 0, 2), Vec3(1, 4, 1.5)});
   EXPECT_EQ(t->contact_count(), 1u);

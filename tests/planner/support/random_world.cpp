@@ -33,6 +33,13 @@ BoxWorld make_hall(rt::Rng& rng, const HallSpec& s) {
     const double x = rng.uniform(0.0, s.size.x() - sx), y = rng.uniform(0.0, s.size.y() - sy);
     const Vec3 lo(x, y, 0.0), hi(x + sx, y + sy, s.size.z());
     if (near_home(lo, hi, s)) continue;
+    if (s.pillar_gap >= 0.0) {
+      bool clash = false;
+      for (const Box& o : w.boxes())
+        clash |= lo.x() - s.pillar_gap < o.aabb.hi.x() && o.aabb.lo.x() < hi.x() + s.pillar_gap &&
+                 lo.y() - s.pillar_gap < o.aabb.hi.y() && o.aabb.lo.y() < hi.y() + s.pillar_gap;
+      if (clash) continue;
+    }
     w.add_box(lo, hi);
     ++i;
   }

@@ -21,6 +21,7 @@ struct HallSpec {
   double resolution = 0.1;
   Vec3 home = Vec3(1.0, 1.0, 1.0);
   double home_clearance = 1.5;  // no obstacle within this of home
+  double pillar_gap = -1.0;     // >= 0: pillars at least this far apart (disjoint footprints)
 };
 
 // A hall with the outside solid, so pillars and beams are attached to floor, ceiling and walls.

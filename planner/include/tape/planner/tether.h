@@ -60,6 +60,7 @@ struct Contact {
   Vec3 p = Vec3::Zero();
   double cost = 0.0;      // tether length from home to p ("CP(n).cost()")
   double absorbed = 0.0;  // length of contacts folded into this one when the stack was full
+  std::uint8_t stuck = 0;  // slide directions blocked at once by its own obstacle (until it moves)
 };
 
 struct TetherLimits {
@@ -73,6 +74,7 @@ struct TetherConfig {
   bool swept_check = true;
   bool intermediate_relaxation = true;
   bool slide = true;
+  bool slide_wraps = true;    // a slide whose swept triangle meets an edge inserts a contact
   double step_fraction = 0.5;           // sub-step length, × resolution
   std::uint32_t max_steps_per_update = 512;
   // Tolerances (sweep.h), × resolution. The ball left out around a pivot contact must exceed how
@@ -82,14 +84,21 @@ struct TetherConfig {
   // A map whose triangle test is conservative by a margin needs apex_fraction above that margin.
   double apex_fraction = 1e-4;
   double band_fraction = 1e-6;
+  // A contact is kept this far from the faces along the axes once placed or moved, so that a
+  // string lying along a face (contacts on two of its edges) is strictly outside it: contacts
+  // placed at the bisection precision sit on either side of the face plane, and a slide would
+  // then be blocked by that noise. Must exceed the placement precision and stay well below
+  // apex_fraction.
+  double standoff_fraction = 1e-5;
   double bisection_precision = 1e-9;    // sweep bisection stops at this drone-end gap, × resolution
   std::uint32_t max_bisections = 48;
   std::uint32_t max_wraps_per_step = 8;
   double ray_step_fraction = 1.0;       // RC(1) distance for intermediate relaxation, × resolution
   std::uint32_t ray_points = 4;         // virtual waypoints along the ray (each a full sweep)
-  double slide_gain_fraction = 1e-5;    // a slide must shorten the tether by this, × resolution
+  double slide_gain_fraction = 1e-7;    // a slide must shorten the tether by this, × resolution
   std::uint32_t slide_halvings = 8;
-  std::uint32_t max_slide_contacts = 8; // contacts (from the drone backwards) slid per sub-step
+  std::uint32_t max_slide_contacts = 64; // contacts (from the drone backwards) slid per pass
+  std::uint32_t slide_passes = 2;        // Gauss–Seidel passes per sub-step (stops when idle)
 };
 
 // What one update() did.
@@ -117,8 +126,10 @@ struct TetherStats {
   std::uint64_t contact_overflows = 0;   // stack full: new contact replaced CP(n)
   std::uint64_t wrap_limit_hits = 0;     // sub-step ended with wraps left to do
   std::uint64_t step_limit_hits = 0;     // update needed more than max_steps_per_update
-  std::uint64_t invalid_sweeps = 0;      // the last segment itself was blocked (map changed under
-                                         // the tether, or a waypoint inside an obstacle)
+  std::uint64_t rewraps = 0;             // the last segment already clipped next to its contact
+                                         // (it had slid off its corner): wrapped there
+  std::uint64_t invalid_sweeps = 0;      // nothing sensible to wrap (a waypoint path or the
+                                         // tether itself inside an obstacle: map changed under it)
   std::uint64_t queries = 0;             // collision queries issued
 };
 
@@ -138,7 +149,7 @@ class TetherModel {
   // Carves the declared memory; false if the carver fails. The model starts reset at the origin.
   bool init(rt::Carver& carver, const TetherLimits& limits, const TetherConfig& config = {});
   // Binds memory handed in directly: contacts must hold max_contacts and snapshots
-  // max_relax_depth × max_contacts Contacts. For tests and scratch copies. O(1).
+  // (1 + max_relax_depth) × max_contacts Contacts. For tests and scratch copies. O(1).
   void init(Contact* contacts, Contact* snapshots, const TetherLimits& limits,
             const TetherConfig& config = {});
   bool initialised() const { return contacts_ != nullptr; }
@@ -179,15 +190,27 @@ class TetherModel {
   struct StepCounts {
     std::uint32_t pushed = 0, popped = 0, slid = 0;
   };
+  struct Slide {
+    bool moved = false, inserted_left = false, inserted_right = false;
+  };
+  static std::size_t snapshot_levels(const TetherLimits& l) {
+    return 1 + static_cast<std::size_t>(l.max_relax_depth);
+  }
   void step(const CollisionSpace& s, const Vec3& target, std::uint32_t depth, StepCounts& c);
   void sweep_to(const CollisionSpace& s, const Vec3& target, StepCounts& c);
   void chord_to(const CollisionSpace& s, const Vec3& target, StepCounts& c);
   bool relax(const CollisionSpace& s, StepCounts& c);
   bool intermediate(const CollisionSpace& s, std::uint32_t depth, StepCounts& c);
   void slide_chain(const CollisionSpace& s, StepCounts& c);
-  bool slide_one(const CollisionSpace& s, std::size_t i);
+  Slide slide_one(const CollisionSpace& s, std::size_t i);
+  bool slide_pass(const CollisionSpace& s, StepCounts& c);
   bool move_free(const CollisionSpace& s, const Vec3& a, const Vec3& x, const Vec3& y,
                  const Vec3& b, double rb);
+  bool segment_clear(const CollisionSpace& s, const Vec3& p, const Vec3& q, double rp, double rq);
+  bool touch(const CollisionSpace& s, const Vec3& pivot, double rp, const Vec3& ylo,
+             const Vec3& yhi, Vec3* q);
+  bool insert_contact(std::size_t at, const Vec3& p);
+  void stand_off(const CollisionSpace& s, std::size_t i, const Vec3& next);
   void push_contact(const Vec3& p);
   void pop_contact();
   void erase_contact(std::size_t i);
@@ -208,6 +231,7 @@ class TetherModel {
   double res_ = 1.0;
   double r_ = 0.0;       // apex ball
   double band_ = 0.0;    // band along moved sides
+  double standoff_ = 0.0;
 };
 
 }  // namespace tape::planner
