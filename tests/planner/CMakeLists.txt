@@ -10,3 +10,10 @@ target_include_directories(tape_planner_testworld PUBLIC support)
 
 tape_test(test_planner_box_world SOURCES test_box_world.cpp LIBS tape_planner_testworld)
 tape_test(test_planner_tether SOURCES test_tether.cpp LIBS tape_planner_testworld)
+# The unit sample asserts; the report (large sample, ablations) is a separate slow entry of the
+# same binary.
+tape_test(test_planner_tether_reference SOURCES test_tether_reference.cpp LIBS tape_planner_testworld)
+set_tests_properties(test_planner_tether_reference PROPERTIES
+                     ENVIRONMENT "GTEST_FILTER=-TetherReport.*")
+add_test(NAME test_planner_tether_report COMMAND test_planner_tether_reference --gtest_filter=TetherReport.*)
+set_tests_properties(test_planner_tether_report PROPERTIES LABELS slow TIMEOUT 900)
