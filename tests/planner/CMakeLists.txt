@@ -17,3 +17,4 @@ set_tests_properties(test_planner_tether_reference PROPERTIES
                      ENVIRONMENT "GTEST_FILTER=-TetherReport.*")
 add_test(NAME test_planner_tether_report COMMAND test_planner_tether_reference --gtest_filter=TetherReport.*)
 set_tests_properties(test_planner_tether_report PROPERTIES LABELS slow TIMEOUT 900)
+tape_test(test_planner_path SOURCES test_path.cpp LIBS tape_planner_testworld)

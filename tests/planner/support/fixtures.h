@@ -2,6 +2,7 @@
 // MemoryPlan block; tests just want one object).
 #pragma once
 
+#include "tape/planner/rrt.h"
 #include "tape/planner/tether.h"
 #include "tape/rt/assert.h"
 #include "tape/rt/memory_plan.h"
@@ -24,6 +25,22 @@ struct OwnedTether {
   }
   planner::TetherModel* operator->() { return &model; }
   const planner::TetherModel* operator->() const { return &model; }
+};
+
+// An RrtRope with its own memory block.
+struct OwnedRrt {
+  rt::MemoryBlock block;
+  planner::RrtRope rrt;
+
+  explicit OwnedRrt(const planner::RrtLimits& limits = {}) {
+    rt::MemoryPlan plan;
+    planner::RrtRope::plan(plan, limits);
+    block = rt::MemoryBlock::allocate(plan.total_bytes());
+    rt::Carver carver(plan, block);
+    TAPE_ASSERT(rrt.init(carver, limits));
+    TAPE_ASSERT(carver.complete());
+  }
+  planner::RrtRope* operator->() { return &rrt; }
 };
 
 }  // namespace tape::test

@@ -81,6 +81,16 @@ class SeqBuffer {
     --size_;
   }
   void clear() { size_ = 0; }
+  // Size n: shrinks, or grows keeping whatever the new slots hold (the caller fills them);
+  // false (counted) if n > capacity.
+  bool resize(std::size_t n) {
+    if (n > cap_) {
+      ++overflows_;
+      return false;
+    }
+    size_ = n;
+    return true;
+  }
   // Keeps the first n elements (n <= size).
   void truncate(std::size_t n) {
     if (n < size_) size_ = n;

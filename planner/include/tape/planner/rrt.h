@@ -1,0 +1,126 @@
+// RRT-Rope (Petit & Lussier Desbiens, SMC 2021): RRT-Connect, then the deterministic rope
+// shortcut (path.h). Used for every path portion of the local planner (Alg. 3: RRT-Rope(a, b)).
+//
+//  - fast path: if the straight segment start→goal is free, the path is that segment (no tree);
+//  - RRT-Connect (Kuffner & LaValle 2000): two trees rooted at start and goal; each iteration
+//    samples a point (the other tree's root with probability goal_bias, else uniform in
+//    xi_e.bounds()), EXTENDs one tree one `step` towards it, then CONNECTs the other tree towards
+//    the new node (repeated steps until reached or trapped); the trees swap roles every iteration;
+//  - nearest neighbour: a uniform grid over the bounds (one cell list per tree, cleared by a
+//    generation stamp in O(1)), searched in shells of growing Chebyshev radius until the best
+//    distance found is within the searched radius; when the shells would visit more cells than
+//    the tree has nodes it falls back to brute force. Both give the same node (ties: lowest
+//    index), so results do not depend on the switch.
+// Randomness only from the caller's rt::Rng (seed it from, e.g., (mission seed, cycle, query)):
+// same inputs and seed, same path, bit for bit.
+//
+// Bounds: max_iterations iterations, max_nodes nodes over both trees, the rope shortcut's own
+// bound. Failure is reported (RrtStatus), never a crash; `out` then holds just the start.
+// Memory (from the memory plan): max_nodes × 40 B (nodes and per-tree index lists)
+// + grid_cells × 16 B (two trees' heads and stamps) + 3 × max_path_points × 24 B (about 0.8 MB
+// with the default limits). No allocation after init. Time per iteration: O(1) collision checks per step plus the nearest-neighbour
+// search (typically O(1) cells, at worst O(nodes)).
+#pragma once
+
+#include <cstdint>
+
+#include "tape/planner/buffer.h"
+#include "tape/planner/collision.h"
+#include "tape/planner/path.h"
+#include "tape/rt/memory_plan.h"
+#include "tape/rt/prng.h"
+
+namespace tape::planner {
+
+struct RrtLimits {
+  std::uint32_t max_nodes = 4096;        // both trees together
+  std::uint32_t grid_cells = 32768;      // nearest-neighbour grid over the bounds
+  std::uint32_t max_path_points = 1024;  // raw path and rope scratch (densified path)
+};
+
+struct RrtConfig {
+  double step = 1.0;                  // extension step, metres
+  double goal_bias = 0.05;            // probability of steering at the other tree's root
+  std::uint32_t max_iterations = 5000;
+  bool straight_first = true;         // try start→goal before growing trees
+  bool shortcut = true;               // apply the rope shortcut (false: raw RRT-Connect path)
+  RopeConfig rope;
+};
+
+enum class RrtStatus : std::uint8_t {
+  kOk,
+  kStartBlocked,    // start not in Ξ^E
+  kGoalBlocked,     // goal not in Ξ^E
+  kIterationLimit,  // no connection within max_iterations
+  kNodeLimit,       // the node capacity was reached first
+  kPathOverflow,    // the path does not fit max_path_points or the output
+  kBadBounds,       // xi_e.bounds() empty, or no memory
+};
+const char* to_string(RrtStatus s);
+
+struct RrtResult {
+  RrtStatus status = RrtStatus::kBadBounds;
+  bool straight = false;            // the fast path was taken
+  std::uint32_t iterations = 0;
+  std::uint32_t nodes = 0;
+  std::uint32_t segment_checks = 0; // RRT's own (the rope shortcut's are in rope.checks)
+  std::uint32_t nn_brute = 0;       // nearest-neighbour queries that fell back to brute force
+  double raw_length = 0.0;
+  double length = 0.0;
+  RopeStats rope;
+  bool ok() const { return status == RrtStatus::kOk; }
+};
+
+class RrtRope {
+ public:
+  // Declares "rrt.nodes", "rrt.index", "rrt.grid", "rrt.path_a/b/c" (raw path, rope scratch,
+  // shortened path). O(1).
+  static void plan(rt::MemoryPlan& plan, const RrtLimits& limits);
+  bool init(rt::Carver& carver, const RrtLimits& limits);
+  bool initialised() const { return nodes_ != nullptr; }
+  const RrtLimits& limits() const { return limits_; }
+
+  // A collision-free path from start to goal in xi_e into `out` (start first, goal last; out's
+  // capacity bounds the result). Time: see above.
+  RrtResult plan_path(const CollisionSpace& xi_e, const Vec3& start, const Vec3& goal,
+                      rt::Rng& rng, Path& out, const RrtConfig& config = {});
+
+  // The node of tree `tree` (0: start's, 1: goal's) of the last query nearest to q, by the grid
+  // or by brute force; -1 if the tree is empty. For tests and benchmarks. O(cells searched) or
+  // O(nodes).
+  std::int32_t nearest(int tree, const Vec3& q, bool brute) const;
+  std::uint32_t tree_size(int tree) const { return tree_count_[tree]; }
+
+ private:
+  struct Node {
+    Vec3 p = Vec3::Zero();
+    std::int32_t parent = -1;
+    std::int32_t next = -1;  // next node in the same grid cell and tree
+  };
+  struct Cell {
+    std::int32_t head = -1;
+    std::uint32_t stamp = 0;
+  };
+  void reset_trees(const Aabb& bounds, double step);
+  std::int32_t add_node(int tree, const Vec3& p, std::int32_t parent);
+  std::uint32_t cell_of(const Vec3& p, std::int32_t* ix, std::int32_t* iy, std::int32_t* iz) const;
+  std::int32_t nearest_brute(int tree, const Vec3& q) const;
+  bool build_path(int tree_a, std::int32_t na, std::int32_t nb, Path& raw) const;
+
+  RrtLimits limits_{};
+  Node* nodes_ = nullptr;
+  std::int32_t* index_[2] = {nullptr, nullptr};  // nodes of each tree, in insertion order
+  Cell* grid_[2] = {nullptr, nullptr};
+  Vec3* path_a_ = nullptr;
+  Vec3* path_b_ = nullptr;
+  Vec3* path_c_ = nullptr;
+  std::uint32_t node_count_ = 0;
+  std::uint32_t tree_count_[2] = {0, 0};
+  std::uint32_t stamp_ = 0;
+  Aabb bounds_{};
+  double cell_ = 1.0;
+  std::int32_t dims_[3] = {1, 1, 1};
+  mutable std::uint32_t nn_brute_ = 0;
+};
+
+}  // namespace tape::planner

@@ -1,0 +1,298 @@
+#include "tape/planner/rrt.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace tape::planner {
+
+const char* to_string(RrtStatus s) {
+  switch (s) {
+    case RrtStatus::kOk: return "ok";
+    case RrtStatus::kStartBlocked: return "start blocked";
+    case RrtStatus::kGoalBlocked: return "goal blocked";
+    case RrtStatus::kIterationLimit: return "iteration limit";
+    case RrtStatus::kNodeLimit: return "node limit";
+    case RrtStatus::kPathOverflow: return "path overflow";
+    case RrtStatus::kBadBounds: return "bad bounds";
+  }
+  return "?";
+}
+
+void RrtRope::plan(rt::MemoryPlan& plan, const RrtLimits& l) {
+  plan.add<Node>("rrt.nodes", l.max_nodes);
+  plan.add<std::int32_t>("rrt.index", 2 * static_cast<std::size_t>(l.max_nodes));
+  plan.add<Cell>("rrt.grid", 2 * static_cast<std::size_t>(l.grid_cells));
+  plan.add<Vec3>("rrt.path_a", l.max_path_points);
+  plan.add<Vec3>("rrt.path_b", l.max_path_points);
+  plan.add<Vec3>("rrt.path_c", l.max_path_points);
+}
+
+bool RrtRope::init(rt::Carver& carver, const RrtLimits& l) {
+  limits_ = l;
+  nodes_ = carver.take<Node>("rrt.nodes", l.max_nodes);
+  std::int32_t* idx = carver.take<std::int32_t>("rrt.index", 2 * static_cast<std::size_t>(l.max_nodes));
+  Cell* grid = carver.take<Cell>("rrt.grid", 2 * static_cast<std::size_t>(l.grid_cells));
+  path_a_ = carver.take<Vec3>("rrt.path_a", l.max_path_points);
+  path_b_ = carver.take<Vec3>("rrt.path_b", l.max_path_points);
+  path_c_ = carver.take<Vec3>("rrt.path_c", l.max_path_points);
+  if (!nodes_ || !idx || !grid || !path_a_ || !path_b_ || !path_c_ || l.max_nodes < 2 || l.grid_cells < 1 ||
+      l.max_path_points < 2) {
+    nodes_ = nullptr;
+    return false;
+  }
+  index_[0] = idx;
+  index_[1] = idx + l.max_nodes;
+  grid_[0] = grid;
+  grid_[1] = grid + l.grid_cells;
+  return true;
+}
+
+// A grid of cubic cells over the bounds, as fine as the cell budget allows but not finer than a
+// step (finer cells only make the shells emptier).
+void RrtRope::reset_trees(const Aabb& bounds, double step) {
+  bounds_ = bounds;
+  const Vec3 size = bounds.size();
+  const double volume = size.x() * size.y() * size.z();
+  cell_ = std::max(step, std::cbrt(volume / static_cast<double>(limits_.grid_cells)));
+  for (int k = 0; k < 64; ++k) {
+    std::uint64_t n = 1;
+    for (int a = 0; a < 3; ++a) {
+      dims_[a] = std::max<std::int32_t>(1, static_cast<std::int32_t>(std::ceil(size[a] / cell_)));
+      n *= static_cast<std::uint64_t>(dims_[a]);
+    }
+    if (n <= limits_.grid_cells) break;
+    cell_ *= 1.05;
+  }
+  node_count_ = 0;
+  tree_count_[0] = tree_count_[1] = 0;
+  // Generation stamps clear both grids in O(1); on wrap-around, clear them for real.
+  if (++stamp_ == 0) {
+    for (int t = 0; t < 2; ++t)
+      for (std::uint32_t c = 0; c < limits_.grid_cells; ++c) grid_[t][c] = Cell{};
+    stamp_ = 1;
+  }
+}
+
+std::uint32_t RrtRope::cell_of(const Vec3& p, std::int32_t* ix, std::int32_t* iy,
+                               std::int32_t* iz) const {
+  std::int32_t c[3];
+  for (int a = 0; a < 3; ++a) {
+    const double f = std::floor((p[a] - bounds_.lo[a]) / cell_);
+    c[a] = static_cast<std::int32_t>(std::clamp(f, 0.0, static_cast<double>(dims_[a] - 1)));
+  }
+  *ix = c[0];
+  *iy = c[1];
+  *iz = c[2];
+  return static_cast<std::uint32_t>((c[2] * dims_[1] + c[1]) * dims_[0] + c[0]);
+}
+
+std::int32_t RrtRope::add_node(int tree, const Vec3& p, std::int32_t parent) {
+  if (node_count_ >= limits_.max_nodes) return -1;
+  const std::int32_t id = static_cast<std::int32_t>(node_count_++);
+  std::int32_t ix, iy, iz;
+  Cell& cell = grid_[tree][cell_of(p, &ix, &iy, &iz)];
+  if (cell.stamp != stamp_) {
+    cell.stamp = stamp_;
+    cell.head = -1;
+  }
+  nodes_[id] = Node{p, parent, cell.head};
+  cell.head = id;
+  index_[tree][tree_count_[tree]++] = id;
+  return id;
+}
+
+std::int32_t RrtRope::nearest_brute(int tree, const Vec3& q) const {
+  std::int32_t best = -1;
+  double bd = std::numeric_limits<double>::infinity();
+  for (std::uint32_t k = 0; k < tree_count_[tree]; ++k) {
+    const std::int32_t id = index_[tree][k];
+    const double d = (nodes_[id].p - q).squaredNorm();
+    if (d < bd || (d == bd && id < best)) {
+      bd = d;
+      best = id;
+    }
+  }
+  return best;
+}
+
+std::int32_t RrtRope::nearest(int tree, const Vec3& q, bool brute) const {
+  if (tree_count_[tree] == 0) return -1;
+  if (brute) return nearest_brute(tree, q);
+  std::int32_t cx, cy, cz;
+  cell_of(q, &cx, &cy, &cz);
+  std::int32_t best = -1;
+  double bd = std::numeric_limits<double>::infinity();
+  const std::int32_t rmax = std::max({dims_[0], dims_[1], dims_[2]});
+  std::uint64_t visited = 0;
+  const std::uint64_t budget = 2ull * tree_count_[tree] + 27;
+  for (std::int32_t r = 0; r <= rmax; ++r) {
+    for (std::int32_t dz = -r; dz <= r; ++dz) {
+      const std::int32_t z = cz + dz;
+      if (z < 0 || z >= dims_[2]) continue;
+      for (std::int32_t dy = -r; dy <= r; ++dy) {
+        const std::int32_t y = cy + dy;
+        if (y < 0 || y >= dims_[1]) continue;
+        const bool face = std::abs(dz) == r || std::abs(dy) == r;
+        for (std::int32_t dx = -r; dx <= r; dx += (face ? 1 : 2 * std::max(r, 1))) {
+          const std::int32_t x = cx + dx;
+          if (x < 0 || x >= dims_[0]) continue;
+          if (++visited > budget) {
+            ++nn_brute_;
+            return nearest_brute(tree, q);
+          }
+          const Cell& cell = grid_[tree][static_cast<std::uint32_t>((z * dims_[1] + y) * dims_[0] + x)];
+          if (cell.stamp != stamp_) continue;
+          for (std::int32_t id = cell.head; id >= 0; id = nodes_[id].next) {
+            const double d = (nodes_[id].p - q).squaredNorm();
+            if (d < bd || (d == bd && id < best)) {
+              bd = d;
+              best = id;
+            }
+          }
+        }
+      }
+    }
+    // Nodes in shells beyond r are at least r cells away (also for a query outside the grid,
+    // whose cell is clamped: it is only farther from them).
+    if (best >= 0 && std::sqrt(bd) <= static_cast<double>(r) * cell_) break;
+  }
+  return best;
+}
+
+bool RrtRope::build_path(int tree_a, std::int32_t na, std::int32_t nb, Path& raw) const {
+  // na (tree_a) and nb (the other tree) are at the same point. Chain from the start root.
+  const std::int32_t from_start = tree_a == 0 ? na : nb;
+  const std::int32_t from_goal = tree_a == 0 ? nb : na;
+  raw.clear();
+  std::size_t n = 0;
+  for (std::int32_t id = from_start; id >= 0; id = nodes_[id].parent) ++n;
+  if (n > raw.capacity()) return false;
+  raw.resize(n);
+  std::size_t k = n;
+  for (std::int32_t id = from_start; id >= 0; id = nodes_[id].parent) raw[--k] = nodes_[id].p;
+  for (std::int32_t id = nodes_[from_goal].parent; id >= 0; id = nodes_[id].parent)
+    if (!raw.push_back(nodes_[id].p)) return false;
+  return true;
+}
+
+RrtResult RrtRope::plan_path(const CollisionSpace& xi_e, const Vec3& start, const Vec3& goal,
+                             rt::Rng& rng, Path& out, const RrtConfig& cfg) {
+  RrtResult res;
+  out.clear();
+  out.push_back(start);
+  const Aabb bounds = xi_e.bounds();
+  if (!initialised() || !bounds.valid() || out.capacity() < 2) {
+    res.status = RrtStatus::kBadBounds;
+    return res;
+  }
+  if (!xi_e.point_free(start)) {
+    res.status = RrtStatus::kStartBlocked;
+    return res;
+  }
+  if (!xi_e.point_free(goal)) {
+    res.status = RrtStatus::kGoalBlocked;
+    return res;
+  }
+  if (cfg.straight_first) {
+    ++res.segment_checks;
+    if (xi_e.segment_free(start, goal)) {
+      out.push_back(goal);
+      res.status = RrtStatus::kOk;
+      res.straight = true;
+      res.raw_length = res.length = distance(start, goal);
+      return res;
+    }
+  }
+
+  const double step = std::max(cfg.step, 1e-6);
+  reset_trees(bounds, step);
+  const std::uint32_t brute_before = nn_brute_;
+  add_node(0, start, -1);
+  add_node(1, goal, -1);
+  int a = 0;  // the tree that extends this iteration
+  for (res.iterations = 0; res.iterations < cfg.max_iterations; ++res.iterations, a = 1 - a) {
+    const int b = 1 - a;
+    Vec3 target = Vec3::Zero();
+    if (rng.uniform01() < cfg.goal_bias) {
+      target = nodes_[index_[b][0]].p;
+    } else {
+      target = Vec3(rng.uniform(bounds.lo.x(), bounds.hi.x()), rng.uniform(bounds.lo.y(), bounds.hi.y()),
+                    rng.uniform(bounds.lo.z(), bounds.hi.z()));
+    }
+    // EXTEND tree a one step towards the target.
+    const std::int32_t na = nearest(a, target, false);
+    const Vec3 from = nodes_[na].p;
+    const Vec3 d = target - from;
+    const double dl = d.norm();
+    if (dl <= 0.0) continue;
+    const Vec3 q = dl <= step ? target : Vec3(from + (step / dl) * d);
+    ++res.segment_checks;
+    if (!xi_e.segment_free(from, q)) continue;
+    const std::int32_t added = add_node(a, q, na);
+    if (added < 0) {
+      res.status = RrtStatus::kNodeLimit;
+      break;
+    }
+    // CONNECT tree b towards it: steps from its nearest node until reached or trapped.
+    std::int32_t nb = nearest(b, q, false);
+    for (;;) {
+      const Vec3 p = nodes_[nb].p;
+      const Vec3 e = q - p;
+      const double el = e.norm();
+      const bool reach = el <= step;
+      const Vec3 s = reach ? q : Vec3(p + (step / el) * e);
+      ++res.segment_checks;
+      if (!xi_e.segment_free(p, s)) break;
+      const std::int32_t id = add_node(b, s, nb);
+      if (id < 0) {
+        res.status = RrtStatus::kNodeLimit;
+        break;
+      }
+      nb = id;
+      if (reach) {
+        res.status = RrtStatus::kOk;
+        break;
+      }
+    }
+    if (res.status == RrtStatus::kNodeLimit) break;
+    if (res.status == RrtStatus::kOk) {
+      ++res.iterations;
+      Path raw;
+      raw.init(path_a_, limits_.max_path_points);
+      if (!build_path(a, added, nb, raw)) {
+        res.status = RrtStatus::kPathOverflow;
+        break;
+      }
+      res.raw_length = path_length(raw.span());
+      // Only the final path has to fit the caller's output.
+      Path shortened;
+      shortened.init(path_c_, limits_.max_path_points);
+      if (cfg.shortcut) {
+        Path scratch;
+        scratch.init(path_b_, limits_.max_path_points);
+        res.rope = rope_shortcut(xi_e, raw.span(), shortened, scratch, cfg.rope);
+        if (!res.rope.ok) res.status = RrtStatus::kPathOverflow;
+      } else {
+        shortened.assign(raw.span());
+      }
+      if (res.status == RrtStatus::kOk && !out.assign(shortened.span()))
+        res.status = RrtStatus::kPathOverflow;
+      break;
+    }
+  }
+  if (res.status != RrtStatus::kOk && res.status != RrtStatus::kNodeLimit &&
+      res.status != RrtStatus::kPathOverflow)
+    res.status = RrtStatus::kIterationLimit;
+  res.nodes = node_count_;
+  res.nn_brute = nn_brute_ - brute_before;
+  if (res.status != RrtStatus::kOk) {
+    out.clear();
+    out.push_back(start);
+  } else {
+    res.length = path_length(out.span());
+  }
+  return res;
+}
+
+}  // namespace tape::planner

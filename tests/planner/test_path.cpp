@@ -1,0 +1,349 @@
+// RRT-Rope (RRT-Connect + rope shortcut), the rope shortcut on its own and the tether shortcut,
+// on exact box worlds: validity, near-optimality where the optimum is known, homotopy, bounds and
+// their defined failures, determinism, no heap.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "box_world.h"
+#include "fixtures.h"
+#include "random_world.h"
+#include "string_pull.h"
+#include "tape/planner/path.h"
+#include "tape/planner/rrt.h"
+#include "tape/planner/tether.h"
+#include "tape/rt/alloc_guard.h"
+
+using namespace tape;
+using planner::Aabb;
+using planner::InlinePath;
+using planner::RrtConfig;
+using planner::RrtLimits;
+using planner::RrtStatus;
+using planner::Vec3;
+using test::BoxWorld;
+
+namespace {
+
+// A stope-like hall, 40 × 30 × 12 m, with pillars and a few floating boxes; Ξ^E is it inflated
+// by a robot radius of 0.3 m.
+BoxWorld hall(std::uint64_t seed, int pillars, int floating) {
+  rt::Rng rng(seed, 3);
+  test::HallSpec hs;
+  hs.size = Vec3(40, 30, 12);
+  hs.pillars = pillars;
+  hs.beams = 0;
+  hs.floating = floating;
+  hs.max_side = 4.0;
+  hs.home = Vec3(2, 2, 2);
+  return test::make_hall(rng, hs).inflated(0.3);
+}
+
+Vec3 free_point(const BoxWorld& w, rt::Rng& rng) {
+  const Aabb b = w.bounds();
+  for (;;) {
+    const Vec3 p(rng.uniform(b.lo.x() + 0.5, b.hi.x() - 0.5), rng.uniform(b.lo.y() + 0.5, b.hi.y() - 0.5),
+                 rng.uniform(b.lo.z() + 0.5, b.hi.z() - 0.5));
+    if (w.point_free(p)) return p;
+  }
+}
+
+// A loop once around a pillar [4,6]² from (0,5) to (10,5), as a wiggly polyline.
+std::vector<Vec3> loop_around_pillar() {
+  std::vector<Vec3> p;
+  const Vec3 c(5, 5, 2);
+  p.push_back(Vec3(0, 5, 2));
+  for (int k = 0; k <= 40; ++k) {
+    const double a = std::numbers::pi - 2.0 * std::numbers::pi * 1.25 * k / 40.0;  // from the left, round by 450°
+    p.push_back(c + Vec3(3.0 * std::cos(a), 3.0 * std::sin(a), 0.02 * k));
+  }
+  p.push_back(Vec3(10, 5, 2.8));
+  return p;
+}
+
+}  // namespace
+
+TEST(Path, LengthDensifyAndFree) {
+  const std::vector<Vec3> p{Vec3(0, 0, 0), Vec3(3, 0, 0), Vec3(3, 4, 0)};
+  EXPECT_DOUBLE_EQ(planner::path_length(p), 7.0);
+  InlinePath<64> d;
+  EXPECT_DOUBLE_EQ(planner::densify(p, 1.0, d), 1.0);
+  EXPECT_EQ(d.size(), 8u);
+  for (std::size_t i = 1; i < d.size(); ++i) EXPECT_LE(planner::distance(d[i - 1], d[i]), 1.0 + 1e-12);
+  EXPECT_DOUBLE_EQ(planner::path_length(d.span()), 7.0);
+  InlinePath<5> small;  // too small for 1 m: the spacing widens to fit
+  const double used = planner::densify(p, 1.0, small);
+  EXPECT_GT(used, 1.0);
+  EXPECT_LE(small.size(), 5u);
+  EXPECT_EQ(small.back(), p.back());
+}
+
+TEST(RopeShortcut, StraightensAFreeWigglyPath) {
+  BoxWorld w(Aabb{Vec3::Constant(-20), Vec3::Constant(20)}, 0.1);
+  std::vector<Vec3> p;
+  for (int i = 0; i <= 20; ++i) p.push_back(Vec3(i, std::sin(i), 0.3 * std::cos(i)));
+  InlinePath<1024> out, scratch;
+  const planner::RopeStats st = planner::rope_shortcut(w, p, out, scratch);
+  ASSERT_TRUE(st.ok);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out.front(), p.front());
+  EXPECT_EQ(out.back(), p.back());
+  EXPECT_NEAR(st.length_out, planner::distance(p.front(), p.back()), 1e-12);
+}
+
+// Around one pillar the optimum is the taut string; the rope shortcut gets within its densification.
+TEST(RopeShortcut, NearOptimalAroundAPillar) {
+  BoxWorld w(Aabb{Vec3(-5, -5, 0), Vec3(15, 15, 5)}, 0.1);
+  w.set_solid_outside(true);
+  w.add_box(Vec3(4, 4, 0), Vec3(6, 6, 5));
+  // Half of the loop: from (0,5) over the top of the pillar to (10,5), wiggling.
+  std::vector<Vec3> p{Vec3(0, 5, 2)};
+  for (int k = 0; k <= 20; ++k) {
+    const double a = std::numbers::pi - std::numbers::pi * k / 20.0;
+    p.push_back(Vec3(5, 5, 2) + Vec3(3.0 * std::cos(a), 3.0 * std::sin(a) + 0.3 * std::sin(5.0 * k), 0));
+  }
+  p.push_back(Vec3(10, 5, 2));
+  ASSERT_TRUE(planner::path_free(w, p));
+  InlinePath<1024> out, scratch;
+  planner::RopeConfig cfg;
+  cfg.delta = 0.25;
+  const planner::RopeStats st = planner::rope_shortcut(w, p, out, scratch, cfg);
+  ASSERT_TRUE(st.ok);
+  EXPECT_TRUE(planner::path_free(w, out.span()));
+  const test::Taut2D truth = test::taut_pillars(w, p);
+  ASSERT_TRUE(truth.ok);
+  EXPECT_GE(st.length_out, truth.length - 1e-9);
+  // Passes stop once one gains less than `tolerance` (0.1 m), and the shortcut only reaches the
+  // corners through points of the path: a few percent with the defaults, closer with more passes.
+  EXPECT_LT(st.length_out, truth.length * 1.05);
+  EXPECT_LT(st.length_out, st.length_in);
+  cfg.tolerance = 1e-4;
+  cfg.max_passes = 50;
+  InlinePath<1024> fine, fs;
+  const planner::RopeStats sf = planner::rope_shortcut(w, p, fine, fs, cfg);
+  EXPECT_TRUE(planner::path_free(w, fine.span()));
+  EXPECT_LT(sf.length_out, truth.length * 1.01);
+  EXPECT_LE(sf.length_out, st.length_out + 1e-9);
+}
+
+TEST(RopeShortcut, DeterministicAndBounded) {
+  const BoxWorld w = hall(5, 12, 4);
+  rt::Rng rng(9);
+  test::OwnedRrt r;
+  RrtConfig raw;
+  raw.shortcut = false;
+  InlinePath<1024> path;
+  planner::RrtResult res;
+  do {
+    res = r->plan_path(w, free_point(w, rng), free_point(w, rng), rng, path, raw);
+  } while (!res.ok() || res.straight);
+  std::vector<Vec3> in(path.begin(), path.end());
+  InlinePath<1024> a, b, s1, s2;
+  const planner::RopeStats sa = planner::rope_shortcut(w, in, a, s1);
+  const planner::RopeStats sb = planner::rope_shortcut(w, in, b, s2);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]);
+  EXPECT_EQ(sa.checks, sb.checks);
+  EXPECT_TRUE(planner::path_free(w, a.span()));
+  EXPECT_LE(sa.length_out, sa.length_in + 1e-9);
+  // A tiny check budget: stops early, still a valid path from start to goal.
+  planner::RopeConfig tight;
+  tight.max_checks = 5;
+  InlinePath<1024> c, s3;
+  const planner::RopeStats sc = planner::rope_shortcut(w, in, c, s3, tight);
+  EXPECT_TRUE(sc.check_limit);
+  EXPECT_EQ(sc.checks, 5u);
+  EXPECT_TRUE(planner::path_free(w, c.span()));
+  EXPECT_EQ(c.front(), in.front());
+  EXPECT_EQ(c.back(), in.back());
+}
+
+// The tether shortcut keeps a loop round a pillar (the tether would stay wrapped); the rope
+// shortcut cuts it. The tether shortcut's length is the exact taut string of that homotopy class.
+TEST(TetherShortcut, StaysInTheHomotopyClassAndIsTaut) {
+  BoxWorld w(Aabb{Vec3(-5, -5, 0), Vec3(15, 15, 5)}, 0.1);
+  w.set_solid_outside(true);
+  w.add_box(Vec3(4, 4, 0), Vec3(6, 6, 5));
+  const std::vector<Vec3> p = loop_around_pillar();
+  ASSERT_TRUE(planner::path_free(w, p));
+  test::OwnedTether scratch;
+  InlinePath<256> out;
+  const planner::TetherShortcutStats st = planner::tether_shortcut(w, p, scratch.model, out);
+  ASSERT_TRUE(st.ok);
+  EXPECT_TRUE(st.verified);
+  EXPECT_TRUE(planner::path_free(w, out.span()));
+  const test::Taut2D truth = test::taut_pillars(w, p);
+  ASSERT_TRUE(truth.ok);
+  EXPECT_GE(st.length_out, truth.length - 1e-9);
+  EXPECT_NEAR(st.length_out, truth.length, 1e-3);
+  EXPECT_EQ(static_cast<int>(out.size()) - 2, truth.bends);
+  EXPECT_GE(truth.bends, 4) << "the loop wraps all four corners";
+  InlinePath<256> rope, rs;
+  const planner::RopeStats rst = planner::rope_shortcut(w, p, rope, rs);
+  EXPECT_LT(rst.length_out, st.length_out - 5.0) << "the rope shortcut leaves the loop";
+}
+
+TEST(TetherShortcut, FallsBackWhenTheModelIsTooSmall) {
+  BoxWorld w(Aabb{Vec3(-5, -5, 0), Vec3(15, 15, 5)}, 0.1);
+  w.set_solid_outside(true);
+  w.add_box(Vec3(4, 4, 0), Vec3(6, 6, 5));
+  const std::vector<Vec3> p = loop_around_pillar();
+  planner::TetherLimits lim;
+  lim.max_contacts = 3;
+  test::OwnedTether scratch(lim);
+  InlinePath<256> out;
+  const planner::TetherShortcutStats st = planner::tether_shortcut(w, p, scratch.model, out);
+  EXPECT_FALSE(st.ok);
+  EXPECT_TRUE(st.degraded);
+  ASSERT_EQ(out.size(), p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) EXPECT_EQ(out[i], p[i]);
+}
+
+TEST(Rrt, StraightSegmentShortcut) {
+  const BoxWorld w = hall(1, 0, 0);
+  test::OwnedRrt r;
+  rt::Rng rng(1);
+  InlinePath<64> out;
+  const planner::RrtResult res = r->plan_path(w, Vec3(3, 3, 3), Vec3(30, 20, 8), rng, out);
+  ASSERT_TRUE(res.ok());
+  EXPECT_TRUE(res.straight);
+  EXPECT_EQ(res.iterations, 0u);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[1], Vec3(30, 20, 8));
+}
+
+TEST(Rrt, FindsValidShortPathsInClutter) {
+  const BoxWorld w = hall(2, 25, 10);
+  test::OwnedRrt r;
+  rt::Rng pick(2);
+  int found = 0, bent = 0;
+  double ratio_sum = 0.0;
+  for (int q = 0; q < 30; ++q) {
+    const Vec3 a = free_point(w, pick), b = free_point(w, pick);
+    rt::Rng rng(77, static_cast<std::uint64_t>(q));
+    InlinePath<1024> out;
+    const planner::RrtResult res = r->plan_path(w, a, b, rng, out);
+    ASSERT_TRUE(res.ok()) << q << " " << planner::to_string(res.status);
+    ++found;
+    EXPECT_TRUE(planner::path_free(w, out.span())) << q;
+    EXPECT_EQ(out.front(), a);
+    EXPECT_EQ(out.back(), b);
+    EXPECT_LE(res.length, res.raw_length + 1e-9);
+    EXPECT_GE(res.length, planner::distance(a, b) - 1e-9);
+    if (!res.straight) {
+      ++bent;
+      ratio_sum += res.length / planner::distance(a, b);
+    }
+  }
+  EXPECT_EQ(found, 30);
+  ASSERT_GT(bent, 5) << "the sample should need some real planning";
+  EXPECT_LT(ratio_sum / bent, 1.25);
+}
+
+TEST(Rrt, DeterministicForASeed) {
+  const BoxWorld w = hall(3, 25, 10);
+  test::OwnedRrt r1, r2;
+  rt::Rng pick(3);
+  int differ = 0;
+  for (int q = 0; q < 10; ++q) {
+    const Vec3 a = free_point(w, pick), b = free_point(w, pick);
+    RrtConfig raw;
+    raw.shortcut = false;
+    raw.straight_first = false;
+    rt::Rng g1(42, static_cast<std::uint64_t>(q)), g2(42, static_cast<std::uint64_t>(q)), g3(43, static_cast<std::uint64_t>(q));
+    InlinePath<1024> p1, p2, p3;
+    const planner::RrtResult x = r1->plan_path(w, a, b, g1, p1, raw);
+    const planner::RrtResult y = r2->plan_path(w, a, b, g2, p2, raw);
+    ASSERT_TRUE(x.ok());
+    ASSERT_EQ(p1.size(), p2.size());
+    for (std::size_t i = 0; i < p1.size(); ++i) ASSERT_EQ(p1[i], p2[i]);
+    EXPECT_EQ(x.iterations, y.iterations);
+    r1->plan_path(w, a, b, g3, p3, raw);
+    differ += p3.size() != p1.size() || p3.back() != p1.back() || !(p3[1] == p1[1]);
+  }
+  EXPECT_GT(differ, 5) << "another seed gives other trees";
+}
+
+TEST(Rrt, GridNearestEqualsBruteForce) {
+  const BoxWorld w = hall(4, 25, 10);
+  test::OwnedRrt r;
+  rt::Rng pick(4);
+  RrtConfig cfg;
+  cfg.straight_first = false;
+  cfg.max_iterations = 3000;
+  // A far, hard query so the trees grow large.
+  InlinePath<1024> out;
+  rt::Rng g(5);
+  r->plan_path(w, Vec3(1, 1, 1), Vec3(38, 28, 10), g, out, cfg);
+  ASSERT_GT(r->tree_size(0) + r->tree_size(1), 50u);
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3 q = Vec3(pick.uniform(-5, 45), pick.uniform(-5, 35), pick.uniform(-2, 14));
+    for (int t = 0; t < 2; ++t) ASSERT_EQ(r->nearest(t, q, false), r->nearest(t, q, true)) << k;
+  }
+}
+
+TEST(Rrt, DefinedFailures) {
+  BoxWorld w(Aabb{Vec3::Zero(), Vec3(20, 20, 10)}, 0.1);
+  w.set_solid_outside(true);
+  // The goal sealed in a hollow box (six walls).
+  const Vec3 lo(12, 12, 3), hi(16, 16, 7);
+  w.add_box(lo, Vec3(hi.x(), hi.y(), lo.z() + 0.2));
+  w.add_box(Vec3(lo.x(), lo.y(), hi.z() - 0.2), hi);
+  w.add_box(lo, Vec3(lo.x() + 0.2, hi.y(), hi.z()));
+  w.add_box(Vec3(hi.x() - 0.2, lo.y(), lo.z()), hi);
+  w.add_box(lo, Vec3(hi.x(), lo.y() + 0.2, hi.z()));
+  w.add_box(Vec3(lo.x(), hi.y() - 0.2, lo.z()), hi);
+  test::OwnedRrt r;
+  rt::Rng rng(6);
+  InlinePath<256> out;
+  RrtConfig cfg;
+  cfg.max_iterations = 500;
+  planner::RrtResult res = r->plan_path(w, Vec3(2, 2, 2), Vec3(14, 14, 5), rng, out, cfg);
+  EXPECT_EQ(res.status, RrtStatus::kIterationLimit);
+  EXPECT_EQ(res.iterations, 500u);
+  ASSERT_EQ(out.size(), 1u);
+  res = r->plan_path(w, Vec3(12.1, 14, 5), Vec3(2, 2, 2), rng, out, cfg);
+  EXPECT_EQ(res.status, RrtStatus::kStartBlocked);
+  res = r->plan_path(w, Vec3(2, 2, 2), Vec3(25, 2, 2), rng, out, cfg);
+  EXPECT_EQ(res.status, RrtStatus::kGoalBlocked);
+  // Node capacity before the iteration bound.
+  RrtLimits tiny;
+  tiny.max_nodes = 40;
+  test::OwnedRrt small(tiny);
+  cfg.max_iterations = 100000;
+  res = small->plan_path(w, Vec3(2, 2, 2), Vec3(14, 14, 5), rng, out, cfg);
+  EXPECT_EQ(res.status, RrtStatus::kNodeLimit);
+  EXPECT_EQ(res.nodes, 40u);
+  // An output too small for the path.
+  BoxWorld wall(Aabb{Vec3::Zero(), Vec3(20, 20, 10)}, 0.1);
+  wall.set_solid_outside(true);
+  wall.add_box(Vec3(9, 0, 0), Vec3(11, 18, 10));
+  InlinePath<2> two;
+  res = r->plan_path(wall, Vec3(2, 2, 5), Vec3(18, 2, 5), rng, two);
+  EXPECT_EQ(res.status, RrtStatus::kPathOverflow);
+  InlinePath<64> enough;
+  res = r->plan_path(wall, Vec3(2, 2, 5), Vec3(18, 2, 5), rng, enough);
+  EXPECT_TRUE(res.ok()) << planner::to_string(res.status);
+}
+
+TEST(Rrt, NoHeapAcrossQueries) {
+  const BoxWorld w = hall(7, 25, 10);
+  test::OwnedRrt r;
+  test::OwnedTether scratch;
+  rt::Rng pick(7);
+  std::vector<std::pair<Vec3, Vec3>> queries;
+  for (int q = 0; q < 20; ++q) queries.emplace_back(free_point(w, pick), free_point(w, pick));
+  InlinePath<1024> out, rope, rs, ts;
+  rt::AllocGuard guard;
+  int ok = 0;
+  for (std::size_t q = 0; q < queries.size(); ++q) {
+    rt::Rng rng(99, q);
+    ok += r->plan_path(w, queries[q].first, queries[q].second, rng, out).ok();
+    planner::rope_shortcut(w, out.span(), rope, rs);
+    planner::tether_shortcut(w, out.span(), scratch.model, ts);
+  }
+  EXPECT_EQ(guard.allocations(), 0u) << guard.describe();
+  EXPECT_EQ(ok, 20);
+}
