@@ -189,45 +189,42 @@ void TetherModel::sweep_to(const CollisionSpace& s, const Vec3& target, StepCoun
       else
         hi = mid;
     }
-    if (lo == 0.0 && !sweep(s, pv, d0, d0, r_, 0.0)) {
-      // The string's own last segment is already blocked just beyond the apex ball: its contact
-      // had slid off the corner (the string lifted off while the drone was on the other side)
-      // and the drone swung back. Wrap where it clips — the drone-side exit is that corner.
-      ++stats_.rewraps;
-    }
+    // lo == 0 with the current segment already blocked: its contact had slid off the corner (the
+    // string lifted off while the drone was on the other side) and the drone swung back, so the
+    // segment clips the pivot's own obstacle just beyond the apex ball. Same treatment below.
+    if (lo == 0.0 && !sweep(s, pv, d0, d0, r_, 0.0)) ++stats_.rewraps;
     const Vec3 dlo = d0 + lo * dd;
-    const Vec3 dhi = d0 + hi * dd;
-    // Where the nearly-touching segment pv→dhi leaves the obstacle, seen from the drone's end,
-    // carried over to the free segment pv→dlo (so the contact itself is free). At a corner the
-    // blocked interval shrinks onto the corner with the bisection gap and its drone-side end is
-    // the safe side for the next sweeps from the contact; when the string comes to lie along a
-    // face (the pivot on the face's plane) the interval spans the face and the string first
-    // touches its far end — the drone-side end again.
+    Vec3 dhi = d0 + hi * dd;
+    Vec3 fe, bl;
+    stats_.queries += 1;
+    bool found = s.first_blocked(dhi, pv, &fe, &bl);
+    // A grazing touch can be blocked for the triangle test and free for the segment test at the
+    // last bit; open the bracket until the segment itself is blocked.
+    for (double gap = std::max(hi - lo, 1e-12); !found && hi < 1.0; gap *= 8.0) {
+      hi = std::min(1.0, lo + gap);
+      dhi = d0 + hi * dd;
+      stats_.queries += 1;
+      found = s.first_blocked(dhi, pv, &fe, &bl);
+    }
+    // Where the nearly-touching segment pv→dhi leaves the first obstacle met walking from the
+    // drone's end to the pivot, carried over to the free segment pv→dlo (so the contact itself is
+    // free). At a corner the blocked interval shrinks onto the corner with the bisection gap and
+    // its drone-side end is the safe side for the next sweeps from the contact; when the string
+    // comes to lie along a face (the pivot on the face's plane) the interval spans the face and
+    // the string first touches its far end; when the pivot's own obstacle clips next to it (a
+    // lifted contact swung back, or a clip right at the apex ball) its exit is the corner to
+    // re-wrap.
     const Vec3 u = dhi - pv;
     const double ul = u.norm();
-    if (ul <= r_) {
+    if (ul <= 2.0 * band_ || !found) {
+      // Blocked on the drone's own path only: nothing sensible to wrap.
       ++stats_.invalid_sweeps;
       break;
     }
-    const Vec3 a = pv + (r_ / ul) * u;
-    Vec3 fe1, bl1, fe2, bl2;
-    stats_.queries += 1;
-    if (!s.first_blocked(a, dhi, &fe1, &bl1)) {
-      // The sweep is blocked at hi but that segment is not: the drone's own path touches an
-      // obstacle. Nothing sensible to wrap.
+    const double tau = distance(fe, pv) / ul;
+    if (tau * ul <= band_) {
       ++stats_.invalid_sweeps;
       break;
-    }
-    const double t1 = distance(fe1, pv) / ul;
-    double tau = t1;
-    stats_.queries += 1;
-    if (s.first_blocked(dhi, a, &fe2, &bl2)) tau = std::max(t1, distance(fe2, pv) / ul);
-    if (tau > t1) {
-      // Two obstacles touched at once: wrap the nearer one first, at its own far end.
-      const Vec3 mid = pv + (0.5 * (t1 + tau)) * u;
-      stats_.queries += 2;
-      Vec3 fe3, bl3;
-      if (s.point_free(mid) && s.first_blocked(mid, a, &fe3, &bl3)) tau = distance(fe3, pv) / ul;
     }
     push_contact(pv + tau * (dlo - pv));
     stand_off(s, size_ - 1, dlo);
@@ -310,22 +307,27 @@ bool TetherModel::slide_pass(const CollisionSpace& s, StepCounts& c) {
     // Coincident contacts (a run unfolded onto the same point of an edge the string came back
     // to, or a slide onto a neighbour) are one contact; a degenerate segment would also stop
     // every slide next to it.
-    // The newer of the two (nearer the drone) was placed for the current geometry: keep it.
-    if (i >= 2 && distance(contacts_[i].p, contacts_[i - 1].p) < 2.0 * r_) {
-      erase_contact(i - 1);
-      ++c.popped;
-      ++stats_.removals;
-      lowest = std::min(lowest, i - 1);
-      --i;
-      continue;
-    }
-    if (distance(contacts_[i].p, contacts_[i - 1].p) < 2.0 * r_) {  // on home
-      erase_contact(i);
-      ++c.popped;
-      ++stats_.removals;
-      lowest = std::min(lowest, i);
-      if (i >= size_) i = size_ - 1;
-      continue;
+    // Prefer keeping the newer of the two (nearer the drone, placed for the current geometry),
+    // but only where the segment that replaces the pair is clear.
+    if (distance(contacts_[i].p, contacts_[i - 1].p) < 2.0 * r_) {
+      const Vec3 nx = i + 1 == size_ ? drone_ : contacts_[i + 1].p;
+      const double rn = i + 1 == size_ ? 0.0 : r_;
+      if (i >= 2 && segment_clear(s, contacts_[i - 2].p, contacts_[i].p, r_, band_)) {
+        erase_contact(i - 1);
+        ++c.popped;
+        ++stats_.removals;
+        lowest = std::min(lowest, i - 1);
+        --i;
+        continue;
+      }
+      if (segment_clear(s, contacts_[i - 1].p, nx, r_, rn)) {
+        erase_contact(i);
+        ++c.popped;
+        ++stats_.removals;
+        lowest = std::min(lowest, i);
+        if (i >= size_) i = size_ - 1;
+        continue;
+      }
     }
     const Slide r = slide_one(s, i);
     if (!r.moved && !r.inserted_left && !r.inserted_right) {
