@@ -7,9 +7,11 @@
 //
 //  1. sweeps the last segment: the triangle (CP(n), previous drone, new drone) is the area the
 //     string crosses. Where it is not free, a bisection on the sweep parameter finds where the
-//     string first touches, and a contact is pushed there, at the wrapped edge or corner (within
-//     the bisection precision), and the sweep goes on from it. A chord-only check (Alg. 1 line
-//     13) would let the string jump across a bar lying in the swept area and change homotopy;
+//     string first touches, and a contact is pushed there, at the wrapped edge or corner (the
+//     drone-side end of where the nearly-touching segment is blocked), and the sweep goes on from
+//     it. A chord-only check (Alg. 1 line 13) lets the string jump across a bar lying in the swept
+//     area and change homotopy. A last segment that already clips next to its contact (the contact
+//     had slid off its corner while the drone was on the other side) is re-wrapped the same way;
 //  2. multi-relaxation (lines 4–11): pops CP(n) while the triangle (CP(n−1), CP(n), drone) is
 //     free — the string slides off that contact;
 //  3. intermediate relaxation (lines 15–18): when CP(n) cannot be popped but the string can start
@@ -18,32 +20,47 @@
 //     along the ray CP(n) → drone, which re-wraps the obstacle where the string now rests. It
 //     recurses (the virtual flight may relax again) to max_relax_depth; the result is kept only
 //     if it is shorter;
-//  4. sliding (beyond Alg. 1, on by default): a frictionless string slides along the edge it
-//     wraps; Alg. 1's contacts stay where they were first touched. Each contact whose neighbour
-//     moved is moved to the length-minimising point along the world axes (the edges of voxels
-//     and of axis-aligned boxes) and towards its chord, as far as the swept triangles of both
-//     adjacent segments stay free; a contact that slid is dropped if the string no longer bends
-//     on it.
+//  4. sliding (beyond Alg. 1, on by default): a frictionless string slides along the edges it
+//     wraps, while Alg. 1's contacts stay where they were first touched (a 3D contact then sits at
+//     the wrong height of a pillar's edge: metres of error over a flight, see the report in
+//     tests/planner/test_tether_reference.cpp). slide_passes Gauss–Seidel passes from the drone
+//     back move each contact to the length-minimising point along the world axes (the edges of
+//     voxels and of axis-aligned boxes) and towards its chord, as far as the swept triangles of
+//     both adjacent segments stay free; where a slid segment meets an edge a contact is inserted
+//     there (as the sweep does for the drone's segment); a contact the string no longer bends on
+//     is dropped, and two contacts closer than the apex tolerance are merged.
 // Every change of the string sweeps only areas that were tested free, so the modelled tether
-// stays homotopic to the flown trajectory, up to the tolerances left around contacts (sweep.h):
-// a ball of apex_fraction × resolution around a pivot, a band of band_fraction × resolution
-// along a side that moves.
+// stays homotopic to the flown trajectory, up to the tolerances left around contacts (sweep.h): a
+// ball of apex_fraction × resolution around a pivot and a band of band_fraction × resolution
+// along a moved side. Contacts keep a standoff of standoff_fraction × resolution from the faces
+// (axis probes), so that strings lying along a face are strictly outside it.
 //
 // Bounded work: an update runs at most max_steps_per_update sub-steps (longer moves take longer
 // sub-steps, counted in stats().step_limit_hits); a sub-step at most max_wraps_per_step wraps of
 // at most max_bisections triangle pairs each, at most n pops, one intermediate relaxation per
-// recursion level, and at most max_slide_contacts slides of at most 4 × (slide_halvings + 1)
-// moves each. A sub-step therefore costs O(max_wraps·max_bisections + n + max_slide_contacts·
-// slide_halvings) collision queries plus O(n) arithmetic, n = contacts.
+// recursion level, and slide_passes passes over at most max_slide_contacts contacts of 4
+// directions × (2 + max_bisections) moves each (a move is 5 queries; directions with nothing to
+// gain cost no query). A sub-step therefore costs O(max_wraps·max_bisections + slide_passes ·
+// max_slide_contacts · max_bisections) collision queries at worst, typically a few per contact.
 //
 // Capacity: the stack holds limits.max_contacts contacts. When it is full, a new contact replaces
 // CP(n) and the replaced contact's share of the length is folded into the new one
 // (Contact::absorbed), so L stays right while the geometry of the dropped point is forgotten; a
 // folded length is never dropped later (it moves to a neighbour when its contact goes), so L is
-// conservative from then on. Counted in stats().contact_overflows and flagged by degraded().
+// conservative from then on. Insertions by slides are refused when full. Counted in
+// stats().contact_overflows and flagged by degraded().
 //
-// Memory: (1 + max_relax_depth) × max_contacts × sizeof(Contact) bytes from the memory plan, no
-// allocation after init. Not thread-safe; one model per thread.
+// Limits of the model (measured in tests/planner/test_tether_reference.cpp): exact where the
+// truth is unique (pillars floor to ceiling: mean error ~1 mm over 100 m flights, max ~0.2 m,
+// never shorter than the taut string); slides follow axis-aligned edges only, so around rotated
+// boxes contacts converge only through the moves towards the chord; the tether does not collide
+// with itself (paper §VI); an obstacle that appears across the modelled tether (a map update) is
+// not repaired: a blocked last segment is wrapped where it leaves the obstacle on the drone's side
+// (counted in stats().rewraps), older segments stay as they are.
+//
+// Memory: (2 + max_relax_depth) × max_contacts × sizeof(Contact) bytes from the memory plan (the
+// stack and one snapshot per relaxation level), no allocation after init. Not thread-safe; one
+// model per thread.
 #pragma once
 
 #include <cstddef>
@@ -96,7 +113,6 @@ struct TetherConfig {
   double ray_step_fraction = 1.0;       // RC(1) distance for intermediate relaxation, × resolution
   std::uint32_t ray_points = 4;         // virtual waypoints along the ray (each a full sweep)
   double slide_gain_fraction = 1e-7;    // a slide must shorten the tether by this, × resolution
-  std::uint32_t slide_halvings = 8;
   std::uint32_t max_slide_contacts = 64; // contacts (from the drone backwards) slid per pass
   std::uint32_t slide_passes = 2;        // Gauss–Seidel passes per sub-step (stops when idle)
 };
