@@ -26,7 +26,8 @@ namespace {
 std::size_t densified_count(std::span<const Vec3> in, double delta) {
   std::size_t n = 1;
   for (std::size_t i = 1; i < in.size(); ++i)
-    n += std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(distance(in[i - 1], in[i]) / delta)));
+    n += std::max<std::size_t>(
+        1, static_cast<std::size_t>(std::ceil(distance(in[i - 1], in[i]) / delta)));
   return n;
 }
 
@@ -47,10 +48,11 @@ double densify(std::span<const Vec3> in, double delta, Path& out) {
   if (densified_count(in, d) > out.capacity()) return 0.0;
   out.push_back(in[0]);
   for (std::size_t i = 1; i < in.size(); ++i) {
-    const std::size_t n =
-        std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(distance(in[i - 1], in[i]) / d)));
+    const std::size_t n = std::max<std::size_t>(
+        1, static_cast<std::size_t>(std::ceil(distance(in[i - 1], in[i]) / d)));
     for (std::size_t k = 1; k < n; ++k)
-      out.push_back(in[i - 1] + (static_cast<double>(k) / static_cast<double>(n)) * (in[i] - in[i - 1]));
+      out.push_back(in[i - 1] +
+                    (static_cast<double>(k) / static_cast<double>(n)) * (in[i] - in[i - 1]));
     out.push_back(in[i]);
   }
   return d;
@@ -77,7 +79,9 @@ RopeStats rope_shortcut(const CollisionSpace& xi_e, std::span<const Vec3> in, Pa
     // one-way greedy, while the other direction anchors at other points near the corners.
     const bool backward = (pass % 2) == 1;
     const std::size_t n = scratch.size();
-    auto at = [&](std::size_t k) -> const Vec3& { return backward ? scratch[n - 1 - k] : scratch[k]; };
+    auto at = [&](std::size_t k) -> const Vec3& {
+      return backward ? scratch[n - 1 - k] : scratch[k];
+    };
     out.clear();
     out.push_back(at(0));
     std::size_t i = 0;
@@ -116,7 +120,8 @@ RopeStats rope_shortcut(const CollisionSpace& xi_e, std::span<const Vec3> in, Pa
   std::size_t w = 1;
   for (std::size_t k = 1; k + 1 < out.size(); ++k) {
     const Vec3 u = out[k] - out[w - 1], v = out[k + 1] - out[k];
-    if (u.cross(v).squaredNorm() <= 1e-24 * u.squaredNorm() * v.squaredNorm() && u.dot(v) > 0.0) continue;
+    if (u.cross(v).squaredNorm() <= 1e-24 * u.squaredNorm() * v.squaredNorm() && u.dot(v) > 0.0)
+      continue;
     out[w++] = out[k];
   }
   if (out.size() > 1) out[w++] = out.back();

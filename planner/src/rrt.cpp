@@ -8,13 +8,20 @@ namespace tape::planner {
 
 const char* to_string(RrtStatus s) {
   switch (s) {
-    case RrtStatus::kOk: return "ok";
-    case RrtStatus::kStartBlocked: return "start blocked";
-    case RrtStatus::kGoalBlocked: return "goal blocked";
-    case RrtStatus::kIterationLimit: return "iteration limit";
-    case RrtStatus::kNodeLimit: return "node limit";
-    case RrtStatus::kPathOverflow: return "path overflow";
-    case RrtStatus::kBadBounds: return "bad bounds";
+    case RrtStatus::kOk:
+      return "ok";
+    case RrtStatus::kStartBlocked:
+      return "start blocked";
+    case RrtStatus::kGoalBlocked:
+      return "goal blocked";
+    case RrtStatus::kIterationLimit:
+      return "iteration limit";
+    case RrtStatus::kNodeLimit:
+      return "node limit";
+    case RrtStatus::kPathOverflow:
+      return "path overflow";
+    case RrtStatus::kBadBounds:
+      return "bad bounds";
   }
   return "?";
 }
@@ -31,13 +38,14 @@ void RrtRope::plan(rt::MemoryPlan& plan, const RrtLimits& l) {
 bool RrtRope::init(rt::Carver& carver, const RrtLimits& l) {
   limits_ = l;
   nodes_ = carver.take<Node>("rrt.nodes", l.max_nodes);
-  std::int32_t* idx = carver.take<std::int32_t>("rrt.index", 2 * static_cast<std::size_t>(l.max_nodes));
+  std::int32_t* idx =
+      carver.take<std::int32_t>("rrt.index", 2 * static_cast<std::size_t>(l.max_nodes));
   Cell* grid = carver.take<Cell>("rrt.grid", 2 * static_cast<std::size_t>(l.grid_cells));
   path_a_ = carver.take<Vec3>("rrt.path_a", l.max_path_points);
   path_b_ = carver.take<Vec3>("rrt.path_b", l.max_path_points);
   path_c_ = carver.take<Vec3>("rrt.path_c", l.max_path_points);
-  if (!nodes_ || !idx || !grid || !path_a_ || !path_b_ || !path_c_ || l.max_nodes < 2 || l.grid_cells < 1 ||
-      l.max_path_points < 2) {
+  if (!nodes_ || !idx || !grid || !path_a_ || !path_b_ || !path_c_ || l.max_nodes < 2 ||
+      l.grid_cells < 1 || l.max_path_points < 2) {
     nodes_ = nullptr;
     return false;
   }
@@ -141,7 +149,8 @@ std::int32_t RrtRope::nearest(int tree, const Vec3& q, bool brute) const {
             ++nn_brute_;
             return nearest_brute(tree, q);
           }
-          const Cell& cell = grid_[tree][static_cast<std::uint32_t>((z * dims_[1] + y) * dims_[0] + x)];
+          const Cell& cell =
+              grid_[tree][static_cast<std::uint32_t>((z * dims_[1] + y) * dims_[0] + x)];
           if (cell.stamp != stamp_) continue;
           for (std::int32_t id = cell.head; id >= 0; id = nodes_[id].next) {
             const double d = (nodes_[id].p - q).squaredNorm();
@@ -217,8 +226,9 @@ RrtResult RrtRope::plan_path(const CollisionSpace& xi_e, const Vec3& start, cons
     if (rng.uniform01() < cfg.goal_bias) {
       target = nodes_[index_[b][0]].p;
     } else {
-      target = Vec3(rng.uniform(bounds.lo.x(), bounds.hi.x()), rng.uniform(bounds.lo.y(), bounds.hi.y()),
-                    rng.uniform(bounds.lo.z(), bounds.hi.z()));
+      target =
+          Vec3(rng.uniform(bounds.lo.x(), bounds.hi.x()), rng.uniform(bounds.lo.y(), bounds.hi.y()),
+               rng.uniform(bounds.lo.z(), bounds.hi.z()));
     }
     // EXTEND tree a one step towards the target.
     const std::int32_t na = nearest(a, target, false);

@@ -5,7 +5,8 @@
 
 namespace tape::planner {
 
-SweepQuad sweep_quad(const Vec3& pivot, const Vec3& p, const Vec3& q, double r_pivot, double r_end) {
+SweepQuad sweep_quad(const Vec3& pivot, const Vec3& p, const Vec3& q, double r_pivot,
+                     double r_end) {
   Vec3 dp = p - pivot;
   Vec3 dq = q - pivot;
   double lp = dp.norm();

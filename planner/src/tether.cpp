@@ -34,7 +34,8 @@ void TetherModel::plan(rt::MemoryPlan& plan, const TetherLimits& limits) {
 
 bool TetherModel::init(rt::Carver& carver, const TetherLimits& limits, const TetherConfig& config) {
   Contact* c = carver.take<Contact>("tether.contacts", limits.max_contacts);
-  Contact* s = carver.take<Contact>("tether.snapshots", snapshot_levels(limits) * limits.max_contacts);
+  Contact* s =
+      carver.take<Contact>("tether.snapshots", snapshot_levels(limits) * limits.max_contacts);
   if (c == nullptr || s == nullptr) return false;
   init(c, s, limits, config);
   return true;
@@ -43,7 +44,7 @@ bool TetherModel::init(rt::Carver& carver, const TetherLimits& limits, const Tet
 void TetherModel::init(Contact* contacts, Contact* snapshots, const TetherLimits& limits,
                        const TetherConfig& config) {
   TAPE_ASSERT(contacts != nullptr && limits.max_contacts >= 2);
-  TAPE_ASSERT(snapshots != nullptr);
+  TAPE_ASSERT(snapshots != nullptr || limits.max_relax_depth == 0);
   contacts_ = contacts;
   snapshots_ = snapshots;
   max_contacts_ = limits.max_contacts;
@@ -110,7 +111,8 @@ TetherUpdate TetherModel::update(const CollisionSpace& obstacles, const Vec3& wp
   double peak = length();
   for (std::uint32_t j = 1; j <= n; ++j) {
     const Vec3 target =
-        j == n ? wp : Vec3(start + (static_cast<double>(j) / static_cast<double>(n)) * (wp - start));
+        j == n ? wp
+               : Vec3(start + (static_cast<double>(j) / static_cast<double>(n)) * (wp - start));
     step(obstacles, target, 0, c);
     peak = std::max(peak, length());
   }
@@ -263,8 +265,7 @@ bool TetherModel::intermediate(const CollisionSpace& s, std::uint32_t depth, Ste
   if (!sweep(s, last, cur, rc1, r_, band_)) return false;
   ++stats_.intermediate_tries;
 
-  // Level 0 belongs to unfold_axis (sliding runs only at depth 0, after intermediate relaxation).
-  Contact* snap = snapshots_ + static_cast<std::size_t>(depth + 1) * max_contacts_;
+  Contact* snap = snapshots_ + static_cast<std::size_t>(depth) * max_contacts_;
   const std::size_t snap_size = size_;
   for (std::size_t i = 0; i < size_; ++i) snap[i] = contacts_[i];
   const double before = length();
@@ -304,7 +305,7 @@ bool TetherModel::slide_pass(const CollisionSpace& s, StepCounts& c) {
   std::size_t lowest = size_;
   std::size_t i = size_ - 1;
   for (std::uint32_t n = 0; i >= 1 && n < config_.max_slide_contacts; ++n) {
-    // Coincident contacts (a run unfolded onto the same point of an edge the string came back
+    // Coincident contacts (slides that converge onto one point of an edge the string came back
     // to, or a slide onto a neighbour) are one contact; a degenerate segment would also stop
     // every slide next to it.
     // Prefer keeping the newer of the two (nearer the drone, placed for the current geometry),
@@ -516,7 +517,8 @@ void TetherModel::stand_off(const CollisionSpace& s, std::size_t i, const Vec3& 
   stats_.queries += 1;
   if (!s.point_free(y)) return;
   const bool top = i + 1 == size_;
-  if (!segment_clear(s, a, y, r_, band_) || !segment_clear(s, y, next, band_, top ? 0.0 : r_)) return;
+  if (!segment_clear(s, a, y, r_, band_) || !segment_clear(s, y, next, band_, top ? 0.0 : r_))
+    return;
   contacts_[i].p = y;
 }
 
@@ -566,8 +568,8 @@ void TetherModel::erase_contact(std::size_t i) {
 void TetherModel::recompute_costs(std::size_t from) {
   contacts_[0].cost = contacts_[0].absorbed;
   for (std::size_t i = std::max<std::size_t>(from, 1); i < size_; ++i)
-    contacts_[i].cost =
-        contacts_[i - 1].cost + distance(contacts_[i - 1].p, contacts_[i].p) + contacts_[i].absorbed;
+    contacts_[i].cost = contacts_[i - 1].cost + distance(contacts_[i - 1].p, contacts_[i].p) +
+                        contacts_[i].absorbed;
 }
 
 TetherPrediction TetherModel::predict(const CollisionSpace& obstacles, std::span<const Vec3> path,

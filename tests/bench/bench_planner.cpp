@@ -1,5 +1,6 @@
 // Benchmarks of the tether model and RRT-Rope on exact box worlds:
-//   build/release/tests/bench/bench_planner [--benchmark_min_time=0.2s] [--queries=100] [--astar=10]
+//   build/release/tests/bench/bench_planner [--benchmark_min_time=0.2s] [--queries=100]
+//   [--astar=10]
 //
 // Part 1 (Google Benchmark): the tether model's cost per waypoint with 1, 5, 11 and 21 contacts
 // (a slalom through 0, 2, 5, 10 pillars, then the drone jittering 2 cm per waypoint), per
@@ -57,7 +58,8 @@ struct Slalom {
   std::vector<Vec3> route;
   explicit Slalom(int pillars) {
     world.set_solid_outside(true);
-    for (int i = 0; i < pillars; ++i) world.add_box(Vec3(4 * i - 0.5, -1, 0), Vec3(4 * i + 0.5, 1, 5));
+    for (int i = 0; i < pillars; ++i)
+      world.add_box(Vec3(4 * i - 0.5, -1, 0), Vec3(4 * i + 0.5, 1, 5));
     route.emplace_back(-4, 0, 1);
     for (int i = 0; i < pillars; ++i) {
       const double y = i % 2 == 0 ? 2.5 : -2.5;
@@ -68,7 +70,8 @@ struct Slalom {
   }
 };
 
-void fly(planner::TetherModel& m, const BoxWorld& w, const std::vector<Vec3>& route, double spacing) {
+void fly(planner::TetherModel& m, const BoxWorld& w, const std::vector<Vec3>& route,
+         double spacing) {
   Vec3 p = m.drone();
   for (const Vec3& q : route) {
     const int n = std::max(1, static_cast<int>(std::ceil((q - p).norm() / spacing)));
@@ -95,7 +98,8 @@ void BM_TetherUpdate(benchmark::State& s) {
     benchmark::DoNotOptimize(t.obj.update(sl.world, end + Vec3(0, 0.01, dz)));
   }
   s.counters["contacts"] = static_cast<double>(t.obj.contact_count());
-  s.counters["queries/wp"] = static_cast<double>(t.obj.stats().queries - q0) / static_cast<double>(std::max<std::int64_t>(k, 1));
+  s.counters["queries/wp"] = static_cast<double>(t.obj.stats().queries - q0) /
+                             static_cast<double>(std::max<std::int64_t>(k, 1));
   s.SetItemsProcessed(s.iterations());
 }
 BENCHMARK(BM_TetherUpdate)->Arg(0)->Arg(2)->Arg(5)->Arg(10)->Unit(benchmark::kMicrosecond);
@@ -110,7 +114,8 @@ void BM_TetherFlight(benchmark::State& s) {
     hs.beams = 0;
     hs.pillar_gap = 0.3;
     worlds.push_back(tape::test::make_hall(rng, hs));
-    flights.push_back(tape::test::random_flight(worlds.back(), rng, hs.home, tape::test::FlightSpec{}));
+    flights.push_back(
+        tape::test::random_flight(worlds.back(), rng, hs.home, tape::test::FlightSpec{}));
   }
   Owned<planner::TetherModel, planner::TetherLimits> t{planner::TetherLimits{}};
   std::int64_t wps = 0;
@@ -123,7 +128,8 @@ void BM_TetherFlight(benchmark::State& s) {
     f = (f + 1) % flights.size();
   }
   s.SetItemsProcessed(wps);
-  s.counters["us/wp"] = benchmark::Counter(static_cast<double>(wps) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  s.counters["us/wp"] = benchmark::Counter(
+      static_cast<double>(wps) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_TetherFlight)->Unit(benchmark::kMillisecond);
 
@@ -197,8 +203,11 @@ class GridAstar {
             const int x = cx + dx, y = cy + dy, z = cz + dz;
             if (x < 0 || y < 0 || z < 0 || x >= n_[0] || y >= n_[1] || z >= n_[2]) continue;
             const int nb = idx(x, y, z);
-            if (!free_[static_cast<std::size_t>(nb)] || closed[static_cast<std::size_t>(nb)]) continue;
-            const float nc = cost[static_cast<std::size_t>(c)] + static_cast<float>(cell_ * std::sqrt(double(dx * dx + dy * dy + dz * dz)));
+            if (!free_[static_cast<std::size_t>(nb)] || closed[static_cast<std::size_t>(nb)])
+              continue;
+            const float nc =
+                cost[static_cast<std::size_t>(c)] +
+                static_cast<float>(cell_ * std::sqrt(double(dx * dx + dy * dy + dz * dz)));
             if (nc < cost[static_cast<std::size_t>(nb)]) {
               cost[static_cast<std::size_t>(nb)] = nc;
               parent[static_cast<std::size_t>(nb)] = c;
@@ -216,11 +225,16 @@ class GridAstar {
 
  private:
   int idx(int x, int y, int z) const { return (z * n_[1] + y) * n_[0] + x; }
-  Vec3 center(int x, int y, int z) const { return w_.bounds().lo + cell_ * Vec3(x + 0.5, y + 0.5, z + 0.5); }
-  Vec3 center_of(int i) const { return center(i % n_[0], (i / n_[0]) % n_[1], i / (n_[0] * n_[1])); }
+  Vec3 center(int x, int y, int z) const {
+    return w_.bounds().lo + cell_ * Vec3(x + 0.5, y + 0.5, z + 0.5);
+  }
+  Vec3 center_of(int i) const {
+    return center(i % n_[0], (i / n_[0]) % n_[1], i / (n_[0] * n_[1]));
+  }
   int nearest_free(const Vec3& p) const {
     const Vec3 f = (p - w_.bounds().lo) / cell_;
-    const int x0 = static_cast<int>(f.x()), y0 = static_cast<int>(f.y()), z0 = static_cast<int>(f.z());
+    const int x0 = static_cast<int>(f.x()), y0 = static_cast<int>(f.y()),
+              z0 = static_cast<int>(f.z());
     int best = -1;
     double bd = 1e30;
     for (int dz = -2; dz <= 2; ++dz)
@@ -270,7 +284,8 @@ void BM_Nearest(benchmark::State& s) {
   r.obj.plan_path(st.xi, start, g, rng, out, cfg);
   rt::Rng q(4);
   std::vector<Vec3> pts;
-  for (int k = 0; k < 1024; ++k) pts.emplace_back(q.uniform(0, 100), q.uniform(0, 60), q.uniform(0, 40));
+  for (int k = 0; k < 1024; ++k)
+    pts.emplace_back(q.uniform(0, 100), q.uniform(0, 60), q.uniform(0, 40));
   std::size_t k = 0;
   for (auto _ : s) benchmark::DoNotOptimize(r.obj.nearest(0, pts[k++ % pts.size()], brute));
   s.counters["tree"] = r.obj.tree_size(0);
@@ -281,23 +296,26 @@ BENCHMARK(BM_Nearest)->Arg(0)->Arg(1)->ArgNames({"brute"});
 double pct(std::vector<double> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5))];
+  return v[std::min(v.size() - 1,
+                    static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5))];
 }
 
 void rrt_table(int queries, int astar) {
-  std::printf("\nRRT-Rope on stope halls 100 x 60 x 40 m, robot radius 0.5 m, step 1 m, goal bias 0.05, "
-              "rope delta 1 m / tol 0.1 m; %d queries per world (start, goal >= 20 m apart), A* "
-              "reference on the first %d\n",
-              queries, astar);
+  std::printf(
+      "\nRRT-Rope on stope halls 100 x 60 x 40 m, robot radius 0.5 m, step 1 m, goal bias 0.05, "
+      "rope delta 1 m / tol 0.1 m; %d queries per world (start, goal >= 20 m apart), A* "
+      "reference on the first %d\n",
+      queries, astar);
   std::printf("%7s %5s %4s %5s | %8s %8s %8s | %9s %9s %9s | %9s %8s %7s\n", "boxes", "ok", "fail",
-              "strt", "p50 ms", "p99 ms", "max ms", "len/line", "max", "raw/line", "len/A*ref", "A*/line",
-              "nodes50");
+              "strt", "p50 ms", "p99 ms", "max ms", "len/line", "max", "raw/line", "len/A*ref",
+              "A*/line", "nodes50");
   Owned<planner::RrtRope, planner::RrtLimits> small{planner::RrtLimits{}};
   planner::RrtLimits big_limits;
   big_limits.max_nodes = 32768;
   Owned<planner::RrtRope, planner::RrtLimits> big{big_limits};
   for (int row = 0; row < 5; ++row) {
-    const int clutter = row < 4 ? std::array<int, 4>{0, 30, 100, 250}[static_cast<std::size_t>(row)] : 250;
+    const int clutter =
+        row < 4 ? std::array<int, 4>{0, 30, 100, 250}[static_cast<std::size_t>(row)] : 250;
     const bool stress = row == 4;
     Owned<planner::RrtRope, planner::RrtLimits>& r = stress ? big : small;
     planner::RrtConfig cfg;
@@ -355,12 +373,14 @@ void rrt_table(int queries, int astar) {
       return v.empty() ? 0.0 : s / static_cast<double>(v.size());
     };
     std::printf("%7d %5d %4d %5d | %8.3f %8.3f %8.3f | %9.4f %9.4f %9.4f | %9.4f %8.4f %7.0f\n",
-                st.boxes, ok, fail, straight, pct(ms, 0.5), pct(ms, 0.99), pct(ms, 1.0), mean(ratio),
-                pct(ratio, 1.0), mean(raw_ratio), mean(ref_ratio), mean(astar_ratio), pct(nodes, 0.5));
+                st.boxes, ok, fail, straight, pct(ms, 0.5), pct(ms, 0.99), pct(ms, 1.0),
+                mean(ratio), pct(ratio, 1.0), mean(raw_ratio), mean(ref_ratio), mean(astar_ratio),
+                pct(nodes, 0.5));
     if (fail) {
       std::printf("        failures:");
       for (int k = 0; k < 8; ++k)
-        if (why[k]) std::printf(" %s %d", planner::to_string(static_cast<planner::RrtStatus>(k)), why[k]);
+        if (why[k])
+          std::printf(" %s %d", planner::to_string(static_cast<planner::RrtStatus>(k)), why[k]);
       std::printf("; of those tried by A*, %d have no grid path either\n", unreachable);
     }
   }

@@ -11,10 +11,10 @@
 #include "tape/rt/prng.h"
 
 using namespace tape;
-using test::Box;
-using test::BoxWorld;
 using planner::Aabb;
 using planner::Vec3;
+using test::Box;
+using test::BoxWorld;
 
 namespace {
 
@@ -27,10 +27,9 @@ Box random_box(rt::Rng& r, bool oriented) {
   const Vec3 c = rand_vec(r, -1.0, 1.0);
   const Vec3 h(r.uniform(0.2, 1.5), r.uniform(0.2, 1.5), r.uniform(0.2, 1.5));
   if (oriented) {
-    const Eigen::Matrix3d rot =
-        (Eigen::AngleAxisd(r.uniform(0, 3), Vec3::UnitZ()) *
-         Eigen::AngleAxisd(r.uniform(0, 3), Vec3::UnitY()))
-            .toRotationMatrix();
+    const Eigen::Matrix3d rot = (Eigen::AngleAxisd(r.uniform(0, 3), Vec3::UnitZ()) *
+                                 Eigen::AngleAxisd(r.uniform(0, 3), Vec3::UnitY()))
+                                    .toRotationMatrix();
     w.add_obb(c, h, rot);
   } else {
     w.add_box(c - h, c + h);
@@ -101,7 +100,8 @@ TEST(BoxWorld, TriangleSatMatchesClipping) {
     const Box box = random_box(rng, n % 2 == 1);
     const Vec3 a = rand_vec(rng, -3, 3), b = rand_vec(rng, -3, 3), c = rand_vec(rng, -3, 3);
     const bool sat = BoxWorld::triangle_box(box, a, b, c);
-    const bool clip = clip_intersects({to_frame(box, a), to_frame(box, b), to_frame(box, c)}, box.half);
+    const bool clip =
+        clip_intersects({to_frame(box, a), to_frame(box, b), to_frame(box, c)}, box.half);
     EXPECT_EQ(sat, clip) << n;
     (sat ? hits : misses)++;
   }

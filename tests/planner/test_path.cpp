@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <numbers>
 #include <vector>
 
@@ -44,7 +46,8 @@ BoxWorld hall(std::uint64_t seed, int pillars, int floating) {
 Vec3 free_point(const BoxWorld& w, rt::Rng& rng) {
   const Aabb b = w.bounds();
   for (;;) {
-    const Vec3 p(rng.uniform(b.lo.x() + 0.5, b.hi.x() - 0.5), rng.uniform(b.lo.y() + 0.5, b.hi.y() - 0.5),
+    const Vec3 p(rng.uniform(b.lo.x() + 0.5, b.hi.x() - 0.5),
+                 rng.uniform(b.lo.y() + 0.5, b.hi.y() - 0.5),
                  rng.uniform(b.lo.z() + 0.5, b.hi.z() - 0.5));
     if (w.point_free(p)) return p;
   }
@@ -56,7 +59,8 @@ std::vector<Vec3> loop_around_pillar() {
   const Vec3 c(5, 5, 2);
   p.push_back(Vec3(0, 5, 2));
   for (int k = 0; k <= 40; ++k) {
-    const double a = std::numbers::pi - 2.0 * std::numbers::pi * 1.25 * k / 40.0;  // from the left, round by 450°
+    const double a = std::numbers::pi -
+                     2.0 * std::numbers::pi * 1.25 * k / 40.0;  // from the left, round by 450°
     p.push_back(c + Vec3(3.0 * std::cos(a), 3.0 * std::sin(a), 0.02 * k));
   }
   p.push_back(Vec3(10, 5, 2.8));
@@ -71,7 +75,8 @@ TEST(Path, LengthDensifyAndFree) {
   InlinePath<64> d;
   EXPECT_DOUBLE_EQ(planner::densify(p, 1.0, d), 1.0);
   EXPECT_EQ(d.size(), 8u);
-  for (std::size_t i = 1; i < d.size(); ++i) EXPECT_LE(planner::distance(d[i - 1], d[i]), 1.0 + 1e-12);
+  for (std::size_t i = 1; i < d.size(); ++i)
+    EXPECT_LE(planner::distance(d[i - 1], d[i]), 1.0 + 1e-12);
   EXPECT_DOUBLE_EQ(planner::path_length(d.span()), 7.0);
   InlinePath<5> small;  // too small for 1 m: the spacing widens to fit
   const double used = planner::densify(p, 1.0, small);
@@ -93,7 +98,8 @@ TEST(RopeShortcut, StraightensAFreeWigglyPath) {
   EXPECT_NEAR(st.length_out, planner::distance(p.front(), p.back()), 1e-12);
 }
 
-// Around one pillar the optimum is the taut string; the rope shortcut gets within its densification.
+// Around one pillar the optimum is the taut string; the rope shortcut gets within its
+// densification.
 TEST(RopeShortcut, NearOptimalAroundAPillar) {
   BoxWorld w(Aabb{Vec3(-5, -5, 0), Vec3(15, 15, 5)}, 0.1);
   w.set_solid_outside(true);
@@ -102,7 +108,8 @@ TEST(RopeShortcut, NearOptimalAroundAPillar) {
   std::vector<Vec3> p{Vec3(0, 5, 2)};
   for (int k = 0; k <= 20; ++k) {
     const double a = std::numbers::pi - std::numbers::pi * k / 20.0;
-    p.push_back(Vec3(5, 5, 2) + Vec3(3.0 * std::cos(a), 3.0 * std::sin(a) + 0.3 * std::sin(5.0 * k), 0));
+    p.push_back(Vec3(5, 5, 2) +
+                Vec3(3.0 * std::cos(a), 3.0 * std::sin(a) + 0.3 * std::sin(5.0 * k), 0));
   }
   p.push_back(Vec3(10, 5, 2));
   ASSERT_TRUE(planner::path_free(w, p));
@@ -252,7 +259,8 @@ TEST(Rrt, DeterministicForASeed) {
     RrtConfig raw;
     raw.shortcut = false;
     raw.straight_first = false;
-    rt::Rng g1(42, static_cast<std::uint64_t>(q)), g2(42, static_cast<std::uint64_t>(q)), g3(43, static_cast<std::uint64_t>(q));
+    rt::Rng g1(42, static_cast<std::uint64_t>(q)), g2(42, static_cast<std::uint64_t>(q)),
+        g3(43, static_cast<std::uint64_t>(q));
     InlinePath<1024> p1, p2, p3;
     const planner::RrtResult x = r1->plan_path(w, a, b, g1, p1, raw);
     const planner::RrtResult y = r2->plan_path(w, a, b, g2, p2, raw);
@@ -334,7 +342,8 @@ TEST(Rrt, NoHeapAcrossQueries) {
   test::OwnedTether scratch;
   rt::Rng pick(7);
   std::vector<std::pair<Vec3, Vec3>> queries;
-  for (int q = 0; q < 20; ++q) queries.emplace_back(free_point(w, pick), free_point(w, pick));
+  for (int q = 0; q < 5 * test::kSampleScale; ++q)
+    queries.emplace_back(free_point(w, pick), free_point(w, pick));
   InlinePath<1024> out, rope, rs, ts;
   rt::AllocGuard guard;
   int ok = 0;
@@ -345,5 +354,49 @@ TEST(Rrt, NoHeapAcrossQueries) {
     planner::tether_shortcut(w, out.span(), scratch.model, ts);
   }
   EXPECT_EQ(guard.allocations(), 0u) << guard.describe();
-  EXPECT_EQ(ok, 20);
+  EXPECT_EQ(ok, static_cast<int>(queries.size()));
+}
+
+// Same inputs, same outputs on every architecture (DESIGN.md §4): a digest of an RRT-Rope path and
+// of a tether state after a flight, printed so the host and the aarch64 (qemu) runs can be
+// compared; within one run the digest must also be stable.
+namespace {
+std::uint64_t fnv(std::uint64_t h, const Vec3& v) {
+  for (int k = 0; k < 3; ++k) {
+    const double d = v[k];
+    unsigned char b[sizeof d];
+    std::memcpy(b, &d, sizeof d);
+    for (unsigned char c : b) h = (h ^ c) * 1099511628211ull;
+  }
+  return h;
+}
+std::uint64_t digest_run() {
+  const BoxWorld w = hall(11, 25, 10);
+  test::OwnedRrt r;
+  std::uint64_t h = 1469598103934665603ull;
+  rt::Rng pick(11);
+  for (int q = 0; q < 8; ++q) {
+    rt::Rng rng(123, static_cast<std::uint64_t>(q));
+    InlinePath<1024> out;
+    r->plan_path(w, free_point(w, pick), free_point(w, pick), rng, out);
+    for (const Vec3& p : out) h = fnv(h, p);
+  }
+  rt::Rng rng(5, 7);
+  test::HallSpec hs;
+  hs.beams = 2;
+  const BoxWorld t = test::make_hall(rng, hs);
+  const std::vector<Vec3> flight = test::random_flight(t, rng, hs.home, test::FlightSpec{});
+  test::OwnedTether m;
+  m->reset(hs.home);
+  for (std::size_t i = 1; i < flight.size(); ++i) m->update(t, flight[i]);
+  for (const auto& c : m->contacts()) h = fnv(h, c.p);
+  return h;
+}
+}  // namespace
+
+TEST(Determinism, DigestOfPlansAndTether) {
+  const std::uint64_t a = digest_run(), b = digest_run();
+  EXPECT_EQ(a, b);
+  std::printf("  determinism digest (compare across architectures): %016llx\n",
+              static_cast<unsigned long long>(a));
 }

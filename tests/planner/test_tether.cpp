@@ -58,7 +58,8 @@ Truth vertical_edges(const Vec3& home, const std::vector<Eigen::Vector2d>& corne
   for (const auto& c : corners) xy.push_back(c);
   xy.push_back(drone.head<2>());
   std::vector<double> arc{0.0};
-  for (std::size_t i = 1; i < xy.size(); ++i) arc.push_back(arc.back() + (xy[i] - xy[i - 1]).norm());
+  for (std::size_t i = 1; i < xy.size(); ++i)
+    arc.push_back(arc.back() + (xy[i] - xy[i - 1]).norm());
   const double lxy = arc.back(), dz = drone.z() - home.z();
   Truth t{std::sqrt(lxy * lxy + dz * dz), {}};
   for (std::size_t i = 0; i < corners.size(); ++i)
@@ -142,7 +143,8 @@ TEST(Tether, WrapsTwoPillars) {
   const Vec3 home(-2, 1, 1);
   OwnedTether t;
   t->reset(home);
-  fly(t.model, w, {Vec3(-2, 3, 1.5), Vec3(3, 3, 2), Vec3(3, -1, 2.5), Vec3(7.5, -1, 3), Vec3(7.5, 3, 3)});
+  fly(t.model, w,
+      {Vec3(-2, 3, 1.5), Vec3(3, 3, 2), Vec3(3, -1, 2.5), Vec3(7.5, -1, 3), Vec3(7.5, 3, 3)});
   const Truth truth = vertical_edges(home, {{0, 2}, {2, 2}, {4, 0}, {6, 0}}, Vec3(7.5, 3, 3));
   EXPECT_NEAR(t->length(), truth.length, 1e-3);
   expect_contacts(t.model, truth.contacts, kRes / 2);
@@ -392,7 +394,8 @@ TEST(Tether, DeterministicAndAllocationFree) {
   {
     rt::AllocGuard guard;
     for (const Vec3& q : wps) a->update(w, q);
-    const planner::TetherPrediction pr = a->predict(w, std::span<const Vec3>(wps).first(200), scratch.model);
+    const planner::TetherPrediction pr =
+        a->predict(w, std::span<const Vec3>(wps).first(200), scratch.model);
     EXPECT_TRUE(pr.ok);
     EXPECT_EQ(guard.allocations(), 0u) << guard.describe();
   }

@@ -58,10 +58,10 @@ struct Summary {
     }
   }
   void print(const char* what) const {
-    std::printf("  %-44s n=%3d  |err| mean %.2e max %.2e m  rel mean %.2e max %.2e  "
-                "min(err) %+.2e  contacts differ %d  shorter %d  invalid %d\n",
-                what, n, mean_abs, max_abs, mean_rel, max_rel, min_err, contact_mismatch, shorter,
-                invalid);
+    std::printf(
+        "  %-44s n=%3d  |err| mean %.2e max %.2e m  rel mean %.2e max %.2e  "
+        "min(err) %+.2e  contacts differ %d  shorter %d  invalid %d\n",
+        what, n, mean_abs, max_abs, mean_rel, max_rel, min_err, contact_mismatch, shorter, invalid);
   }
 };
 
@@ -92,9 +92,12 @@ Case pillar_case(int seed, const TetherConfig& cfg, int stride = 1) {
   rt::Rng rng(static_cast<std::uint64_t>(seed), 7);
   const test::HallSpec hs = pillar_hall();
   const BoxWorld w = test::make_hall(rng, hs);
-  const std::vector<Vec3> flight = test::random_flight(w, rng, hs.home, test::FlightSpec{});
+  test::FlightSpec fs;
+  fs.steps = 100 * test::kSampleScale;
+  const std::vector<Vec3> flight = test::random_flight(w, rng, hs.home, fs);
   std::vector<Vec3> fed{flight[0]};
-  for (std::size_t i = static_cast<std::size_t>(stride); i < flight.size(); i += static_cast<std::size_t>(stride))
+  for (std::size_t i = static_cast<std::size_t>(stride); i < flight.size();
+       i += static_cast<std::size_t>(stride))
     fed.push_back(flight[i]);
   test::OwnedTether t({}, cfg);
   t->reset(hs.home);
@@ -129,7 +132,8 @@ TEST(Reference, PillarTruthReproducesTheAnalyticCase) {
                                 Vec3(3, -1, 2.5), Vec3(7.5, -1, 3), Vec3(7.5, 3, 3)};
   std::vector<Vec3> dense{route[0]};
   for (std::size_t i = 1; i < route.size(); ++i)
-    for (int k = 1; k <= 20; ++k) dense.push_back(route[i - 1] + (k / 20.0) * (route[i] - route[i - 1]));
+    for (int k = 1; k <= 20; ++k)
+      dense.push_back(route[i - 1] + (k / 20.0) * (route[i] - route[i - 1]));
   const test::Taut2D t = test::taut_pillars(w, dense);
   ASSERT_TRUE(t.ok);
   const double lxy = std::sqrt(5.0) + 2 + 2 * std::sqrt(2.0) + 2 + std::sqrt(2.25 + 9);
@@ -144,8 +148,8 @@ TEST(Reference, PillarTruthReproducesTheAnalyticCase) {
 }
 
 TEST(TetherVsTruth, PillarHalls) {
-  const Summary s = pillar_summary(1, 16, TetherConfig{});
-  s.print("default model vs exact, 16 pillar halls");
+  const Summary s = pillar_summary(1, 4 * test::kSampleScale, TetherConfig{});
+  s.print("default model vs exact, pillar halls");
   EXPECT_EQ(s.invalid, 0);
   EXPECT_GE(s.min_err, -1e-6) << "model shorter than the taut string: homotopy jump";
   EXPECT_LT(s.mean_abs, 5e-3);  // 0.05 × resolution
@@ -155,7 +159,7 @@ TEST(TetherVsTruth, PillarHalls) {
 
 // Waypoints 1 m apart (every 4th of the flight): the sub-steps and sweeps keep the homotopy.
 TEST(TetherVsTruth, FarApartWaypoints) {
-  const Summary s = pillar_summary(1, 16, TetherConfig{}, 4);
+  const Summary s = pillar_summary(1, 4 * test::kSampleScale, TetherConfig{}, 4);
   s.print("default model, waypoints 1 m apart");
   EXPECT_EQ(s.invalid, 0);
   EXPECT_GE(s.min_err, -1e-6);
@@ -169,7 +173,7 @@ TEST(TetherVsTruth, ChordOnlyAlgorithmJumps) {
   literal.swept_check = false;
   literal.slide = false;
   literal.step_fraction = 1e9;
-  const Summary s = pillar_summary(1, 16, literal);
+  const Summary s = pillar_summary(1, 4 * test::kSampleScale, literal);
   s.print("Alg. 1 as printed (chord check)");
   EXPECT_GT(s.shorter + s.invalid, 0);
 }
@@ -177,8 +181,9 @@ TEST(TetherVsTruth, ChordOnlyAlgorithmJumps) {
 // Large sample and ablations (slow): the report.
 TEST(TetherReport, PillarHallsAndAblations) {
   const int n = 300;
-  std::printf("\nTether model vs exact taut string, pillar halls 20 x 16 x 6 m, 8 pillars, "
-              "resolution 0.1 m, flights of 400 waypoints 0.25 m apart (100 m)\n");
+  std::printf(
+      "\nTether model vs exact taut string, pillar halls 20 x 16 x 6 m, 8 pillars, "
+      "resolution 0.1 m, flights of 400 waypoints 0.25 m apart (100 m)\n");
   const Summary def = pillar_summary(1, n, TetherConfig{});
   def.print("default (swept + relaxations + sliding)");
   EXPECT_EQ(def.invalid, 0);
@@ -201,8 +206,9 @@ TEST(TetherReport, PillarHallsAndAblations) {
 // a truth: the model flown back along the reversed trajectory (same homotopy class, different
 // history) and the slow string pulling (an upper bound).
 TEST(TetherReport, BeamsAndFloatingBoxes) {
-  std::printf("\nWorlds with wall-to-wall beams / floating boxes (60 halls each): forward model "
-              "vs the model flown back along the reversed flight, and vs 3D string pulling\n");
+  std::printf(
+      "\nWorlds with wall-to-wall beams / floating boxes (60 halls each): forward model "
+      "vs the model flown back along the reversed flight, and vs 3D string pulling\n");
   for (int family = 0; family < 2; ++family) {
     Summary rev, pull;
     for (int seed = 1; seed <= 60; ++seed) {
@@ -238,7 +244,8 @@ TEST(TetherReport, BeamsAndFloatingBoxes) {
     }
     rev.finish();
     pull.finish();
-    std::printf("  %s\n", family == 0 ? "8 pillars + 2 wall-to-wall beams" : "3 pillars, 1 beam, 8 floating boxes (3 oriented)");
+    std::printf("  %s\n", family == 0 ? "8 pillars + 2 wall-to-wall beams"
+                                      : "3 pillars, 1 beam, 8 floating boxes (3 oriented)");
     rev.print("forward vs reversed flight");
     pull.print("forward vs 3D string pulling (err < 0: model shorter)");
     EXPECT_EQ(rev.invalid, 0);

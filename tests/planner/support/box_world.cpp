@@ -1,7 +1,6 @@
 #include "box_world.h"
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>

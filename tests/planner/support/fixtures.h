@@ -9,6 +9,14 @@
 
 namespace tape::test {
 
+// Sample sizes for tests that fly many seeded worlds: the unoptimised sanitizer build runs a few,
+// optimised builds (host release, aarch64 under qemu) the full sample.
+#ifdef NDEBUG
+inline constexpr int kSampleScale = 4;
+#else
+inline constexpr int kSampleScale = 1;
+#endif
+
 // A TetherModel with its own memory block.
 struct OwnedTether {
   rt::MemoryBlock block;

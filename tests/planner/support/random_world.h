@@ -10,9 +10,9 @@ namespace tape::test {
 
 struct HallSpec {
   Vec3 size = Vec3(20.0, 16.0, 6.0);  // bounds [0, size]
-  int pillars = 8;        // vertical, floor to ceiling
-  int beams = 2;          // horizontal, wall to wall (along x or y)
-  int floating = 0;       // free-standing boxes
+  int pillars = 8;                    // vertical, floor to ceiling
+  int beams = 2;                      // horizontal, wall to wall (along x or y)
+  int floating = 0;                   // free-standing boxes
   int oriented = 0;       // of the floating ones, how many are rotated about z (and tilted)
   double min_side = 0.6;  // pillar / box footprint sides
   double max_side = 2.5;
@@ -29,9 +29,9 @@ BoxWorld make_hall(rt::Rng& rng, const HallSpec& spec);
 
 struct FlightSpec {
   int steps = 400;
-  double step = 0.25;     // metres per waypoint
-  double margin = 0.3;    // clearance kept from every obstacle and wall
-  double turn = 0.35;     // weight of the random turn per step
+  double step = 0.25;   // metres per waypoint
+  double margin = 0.3;  // clearance kept from every obstacle and wall
+  double turn = 0.35;   // weight of the random turn per step
 };
 
 // A smooth-ish random flight from `home` that seeks random targets, every segment free in the

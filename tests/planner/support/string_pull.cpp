@@ -17,7 +17,9 @@ double line_opt(const Vec3& a, const Vec3& b, const Vec3& x, const Vec3& d) {
   return (ta * rb + tb * ra) / (ra + rb);
 }
 
-double bend_len(const Vec3& a, const Vec3& x, const Vec3& b) { return (a - x).norm() + (x - b).norm(); }
+double bend_len(const Vec3& a, const Vec3& x, const Vec3& b) {
+  return (a - x).norm() + (x - b).norm();
+}
 
 struct Puller {
   const BoxWorld& w;
@@ -65,7 +67,8 @@ struct Puller {
     if (!w.first_blocked(yhi, pivot, &fe, &bl)) return false;
     const double f = (fe - yhi).norm() / (pivot - yhi).norm();
     *q = ylo + f * (pivot - ylo);
-    return (*q - ylo).norm() > 10 * cfg.tol && (*q - pivot).norm() > 10 * cfg.tol && w.point_free(*q);
+    return (*q - ylo).norm() > 10 * cfg.tol && (*q - pivot).norm() > 10 * cfg.tol &&
+           w.point_free(*q);
   }
 
   struct Moved {
@@ -290,7 +293,8 @@ Taut2D taut_pillars(const BoxWorld& world, const std::vector<Vec3>& flown) {
           if (meets(ck.box, a, c, e)) q.push_back(c);
           continue;
         }
-        const double s1 = cross2(c - a, k - a), s2 = cross2(e - c, k - c), s3 = cross2(a - e, k - e);
+        const double s1 = cross2(c - a, k - a), s2 = cross2(e - c, k - c),
+                     s3 = cross2(a - e, k - e);
         const double sg = area > 0 ? 1.0 : -1.0;
         if (std::abs(area) <= eps * scale || sg * s3 <= eps * scale) continue;
         if (sg * s1 > eps * scale && sg * s2 > eps * scale)

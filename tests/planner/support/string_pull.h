@@ -23,7 +23,7 @@
 namespace tape::test {
 
 struct PullConfig {
-  double tol = 1e-5;     // tolerance around vertices and along segments, metres
+  double tol = 1e-5;  // tolerance around vertices and along segments, metres
   int max_rounds = 5000;
   double min_gain = 1e-10;
 };

@@ -40,20 +40,20 @@ bool path_free(const CollisionSpace& space, std::span<const Vec3> p);
 double densify(std::span<const Vec3> in, double delta, Path& out);
 
 struct RopeConfig {
-  double delta = 1.0;               // densification spacing, metres
-  double tolerance = 0.1;           // a pass that shortens by less than this ends the loop, metres
+  double delta = 1.0;      // densification spacing, metres
+  double tolerance = 0.1;  // a pass that shortens by less than this ends the loop, metres
   std::uint32_t max_passes = 8;
-  std::uint32_t max_checks = 20000; // chord checks over all passes (the work bound)
+  std::uint32_t max_checks = 20000;  // chord checks over all passes (the work bound)
 };
 
 struct RopeStats {
   std::uint32_t passes = 0;
-  std::uint32_t checks = 0;         // segment_free calls
+  std::uint32_t checks = 0;  // segment_free calls
   double length_in = 0.0;
   double length_out = 0.0;
-  double delta_used = 0.0;          // > delta when the scratch capacity forced a wider spacing
-  bool check_limit = false;         // max_checks reached: the rest of that pass kept as it was
-  bool ok = false;                  // false: `in` had fewer than 2 points or did not fit `out`
+  double delta_used = 0.0;   // > delta when the scratch capacity forced a wider spacing
+  bool check_limit = false;  // max_checks reached: the rest of that pass kept as it was
+  bool ok = false;           // false: `in` had fewer than 2 points or did not fit `out`
 };
 
 // The rope shortcut of `in` (a collision-free path) into `out`; `scratch` holds the densified
@@ -64,9 +64,9 @@ RopeStats rope_shortcut(const CollisionSpace& xi_e, std::span<const Vec3> in, Pa
                         Path& scratch, const RopeConfig& config = {});
 
 struct TetherShortcutStats {
-  bool ok = false;          // out holds the shortcut; false: out holds `in` unchanged
-  bool degraded = false;    // the scratch model reached a capacity (result not used)
-  bool verified = false;    // every output segment passed segment_free
+  bool ok = false;        // out holds the shortcut; false: out holds `in` unchanged
+  bool degraded = false;  // the scratch model reached a capacity (result not used)
+  bool verified = false;  // every output segment passed segment_free
   std::uint32_t contacts = 0;
   double length_in = 0.0;
   double length_out = 0.0;

@@ -18,8 +18,8 @@
 // bound. Failure is reported (RrtStatus), never a crash; `out` then holds just the start.
 // Memory (from the memory plan): max_nodes × 40 B (nodes and per-tree index lists)
 // + grid_cells × 16 B (two trees' heads and stamps) + 3 × max_path_points × 24 B (about 0.8 MB
-// with the default limits). No allocation after init. Time per iteration: O(1) collision checks per step plus the nearest-neighbour
-// search (typically O(1) cells, at worst O(nodes)).
+// with the default limits). No allocation after init. Time per iteration: O(1) collision checks per
+// step plus the nearest-neighbour search (typically O(1) cells, at worst O(nodes)).
 #pragma once
 
 #include <cstdint>
@@ -39,11 +39,11 @@ struct RrtLimits {
 };
 
 struct RrtConfig {
-  double step = 1.0;                  // extension step, metres
-  double goal_bias = 0.05;            // probability of steering at the other tree's root
+  double step = 1.0;        // extension step, metres
+  double goal_bias = 0.05;  // probability of steering at the other tree's root
   std::uint32_t max_iterations = 5000;
-  bool straight_first = true;         // try start→goal before growing trees
-  bool shortcut = true;               // apply the rope shortcut (false: raw RRT-Connect path)
+  bool straight_first = true;  // try start→goal before growing trees
+  bool shortcut = true;        // apply the rope shortcut (false: raw RRT-Connect path)
   RopeConfig rope;
 };
 
@@ -60,11 +60,11 @@ const char* to_string(RrtStatus s);
 
 struct RrtResult {
   RrtStatus status = RrtStatus::kBadBounds;
-  bool straight = false;            // the fast path was taken
+  bool straight = false;  // the fast path was taken
   std::uint32_t iterations = 0;
   std::uint32_t nodes = 0;
-  std::uint32_t segment_checks = 0; // RRT's own (the rope shortcut's are in rope.checks)
-  std::uint32_t nn_brute = 0;       // nearest-neighbour queries that fell back to brute force
+  std::uint32_t segment_checks = 0;  // RRT's own (the rope shortcut's are in rope.checks)
+  std::uint32_t nn_brute = 0;        // nearest-neighbour queries that fell back to brute force
   double raw_length = 0.0;
   double length = 0.0;
   RopeStats rope;
@@ -82,8 +82,8 @@ class RrtRope {
 
   // A collision-free path from start to goal in xi_e into `out` (start first, goal last; out's
   // capacity bounds the result). Time: see above.
-  RrtResult plan_path(const CollisionSpace& xi_e, const Vec3& start, const Vec3& goal,
-                      rt::Rng& rng, Path& out, const RrtConfig& config = {});
+  RrtResult plan_path(const CollisionSpace& xi_e, const Vec3& start, const Vec3& goal, rt::Rng& rng,
+                      Path& out, const RrtConfig& config = {});
 
   // The node of tree `tree` (0: start's, 1: goal's) of the last query nearest to q, by the grid
   // or by brute force; -1 if the tree is empty. For tests and benchmarks. O(cells searched) or

@@ -58,9 +58,9 @@
 // not repaired: a blocked last segment is wrapped where it leaves the obstacle on the drone's side
 // (counted in stats().rewraps), older segments stay as they are.
 //
-// Memory: (2 + max_relax_depth) × max_contacts × sizeof(Contact) bytes from the memory plan (the
-// stack and one snapshot per relaxation level), no allocation after init. Not thread-safe; one
-// model per thread.
+// Memory: (1 + max_relax_depth) × max_contacts × sizeof(Contact) bytes from the memory plan (the
+// stack and one snapshot per relaxation level: 9 kB with the defaults), no allocation after init.
+// Not thread-safe; one model per thread.
 #pragma once
 
 #include <cstddef>
@@ -75,14 +75,14 @@ namespace tape::planner {
 
 struct Contact {
   Vec3 p = Vec3::Zero();
-  double cost = 0.0;      // tether length from home to p ("CP(n).cost()")
-  double absorbed = 0.0;  // length of contacts folded into this one when the stack was full
+  double cost = 0.0;       // tether length from home to p ("CP(n).cost()")
+  double absorbed = 0.0;   // length of contacts folded into this one when the stack was full
   std::uint8_t stuck = 0;  // slide directions blocked at once by its own obstacle (until it moves)
 };
 
 struct TetherLimits {
-  std::uint32_t max_contacts = 64;   // including home
-  std::uint32_t max_relax_depth = 2; // intermediate-relaxation recursion (0 disables it)
+  std::uint32_t max_contacts = 64;    // including home
+  std::uint32_t max_relax_depth = 2;  // intermediate-relaxation recursion (0 disables it)
 };
 
 struct TetherConfig {
@@ -91,8 +91,8 @@ struct TetherConfig {
   bool swept_check = true;
   bool intermediate_relaxation = true;
   bool slide = true;
-  bool slide_wraps = true;    // a slide whose swept triangle meets an edge inserts a contact
-  double step_fraction = 0.5;           // sub-step length, × resolution
+  bool slide_wraps = true;     // a slide whose swept triangle meets an edge inserts a contact
+  double step_fraction = 0.5;  // sub-step length, × resolution
   std::uint32_t max_steps_per_update = 512;
   // Tolerances (sweep.h), × resolution. The ball left out around a pivot contact must exceed how
   // far a fan from a contact placed at the bisection precision can clip its own obstacle; the band
@@ -107,14 +107,14 @@ struct TetherConfig {
   // then be blocked by that noise. Must exceed the placement precision and stay well below
   // apex_fraction.
   double standoff_fraction = 1e-5;
-  double bisection_precision = 1e-9;    // sweep bisection stops at this drone-end gap, × resolution
+  double bisection_precision = 1e-9;  // sweep bisection stops at this drone-end gap, × resolution
   std::uint32_t max_bisections = 48;
   std::uint32_t max_wraps_per_step = 8;
-  double ray_step_fraction = 1.0;       // RC(1) distance for intermediate relaxation, × resolution
-  std::uint32_t ray_points = 4;         // virtual waypoints along the ray (each a full sweep)
-  double slide_gain_fraction = 1e-7;    // a slide must shorten the tether by this, × resolution
-  std::uint32_t max_slide_contacts = 64; // contacts (from the drone backwards) slid per pass
-  std::uint32_t slide_passes = 2;        // Gauss–Seidel passes per sub-step (stops when idle)
+  double ray_step_fraction = 1.0;     // RC(1) distance for intermediate relaxation, × resolution
+  std::uint32_t ray_points = 4;       // virtual waypoints along the ray (each a full sweep)
+  double slide_gain_fraction = 1e-7;  // a slide must shorten the tether by this, × resolution
+  std::uint32_t max_slide_contacts = 64;  // contacts (from the drone backwards) slid per pass
+  std::uint32_t slide_passes = 2;         // Gauss–Seidel passes per sub-step (stops when idle)
 };
 
 // What one update() did.
@@ -138,24 +138,24 @@ struct TetherStats {
   std::uint64_t intermediate_tries = 0;  // Alg. 1 line 17 fired
   std::uint64_t intermediate_kept = 0;   // ... and made the tether shorter
   std::uint64_t slides = 0;
-  std::uint64_t removals = 0;            // interior contacts dropped after a slide
-  std::uint64_t contact_overflows = 0;   // stack full: new contact replaced CP(n)
-  std::uint64_t wrap_limit_hits = 0;     // sub-step ended with wraps left to do
-  std::uint64_t step_limit_hits = 0;     // update needed more than max_steps_per_update
-  std::uint64_t rewraps = 0;             // the last segment already clipped next to its contact
-                                         // (it had slid off its corner): wrapped there
-  std::uint64_t invalid_sweeps = 0;      // nothing sensible to wrap (a waypoint path or the
-                                         // tether itself inside an obstacle: map changed under it)
-  std::uint64_t queries = 0;             // collision queries issued
+  std::uint64_t removals = 0;           // interior contacts dropped after a slide
+  std::uint64_t contact_overflows = 0;  // stack full: new contact replaced CP(n)
+  std::uint64_t wrap_limit_hits = 0;    // sub-step ended with wraps left to do
+  std::uint64_t step_limit_hits = 0;    // update needed more than max_steps_per_update
+  std::uint64_t rewraps = 0;            // the last segment already clipped next to its contact
+                                        // (it had slid off its corner): wrapped there
+  std::uint64_t invalid_sweeps = 0;     // nothing sensible to wrap (a waypoint path or the
+                                        // tether itself inside an obstacle: map changed under it)
+  std::uint64_t queries = 0;            // collision queries issued
 };
 
 // The tether along a planned path, from the model's current state (predict()).
 struct TetherPrediction {
-  double max_length = 0.0;   // max L from the current position to the end of the path
-  double end_length = 0.0;   // L at the end
+  double max_length = 0.0;         // max L from the current position to the end of the path
+  double end_length = 0.0;         // L at the end
   std::uint32_t end_contacts = 1;  // CP count at the end (home included)
-  bool degraded = false;     // a capacity was reached on the way
-  bool ok = false;           // false if the scratch model could not hold the state
+  bool degraded = false;           // a capacity was reached on the way
+  bool ok = false;                 // false if the scratch model could not hold the state
 };
 
 class TetherModel {
@@ -165,7 +165,7 @@ class TetherModel {
   // Carves the declared memory; false if the carver fails. The model starts reset at the origin.
   bool init(rt::Carver& carver, const TetherLimits& limits, const TetherConfig& config = {});
   // Binds memory handed in directly: contacts must hold max_contacts and snapshots
-  // (1 + max_relax_depth) × max_contacts Contacts. For tests and scratch copies. O(1).
+  // max_relax_depth × max_contacts Contacts. For tests and scratch copies. O(1).
   void init(Contact* contacts, Contact* snapshots, const TetherLimits& limits,
             const TetherConfig& config = {});
   bool initialised() const { return contacts_ != nullptr; }
@@ -210,7 +210,7 @@ class TetherModel {
     bool moved = false, inserted_left = false, inserted_right = false;
   };
   static std::size_t snapshot_levels(const TetherLimits& l) {
-    return 1 + static_cast<std::size_t>(l.max_relax_depth);
+    return static_cast<std::size_t>(l.max_relax_depth);
   }
   void step(const CollisionSpace& s, const Vec3& target, std::uint32_t depth, StepCounts& c);
   void sweep_to(const CollisionSpace& s, const Vec3& target, StepCounts& c);
@@ -245,8 +245,8 @@ class TetherModel {
   TetherStats stats_{};
   // Per-update scale, from obstacles.resolution().
   double res_ = 1.0;
-  double r_ = 0.0;       // apex ball
-  double band_ = 0.0;    // band along moved sides
+  double r_ = 0.0;     // apex ball
+  double band_ = 0.0;  // band along moved sides
   double standoff_ = 0.0;
 };
 
