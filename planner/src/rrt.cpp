@@ -226,9 +226,12 @@ RrtResult RrtRope::plan_path(const CollisionSpace& xi_e, const Vec3& start, cons
     if (rng.uniform01() < cfg.goal_bias) {
       target = nodes_[index_[b][0]].p;
     } else {
-      target =
-          Vec3(rng.uniform(bounds.lo.x(), bounds.hi.x()), rng.uniform(bounds.lo.y(), bounds.hi.y()),
-               rng.uniform(bounds.lo.z(), bounds.hi.z()));
+      // One draw per statement: the order of evaluation of function arguments is unspecified
+      // (GCC evaluates them differently on x86-64 and aarch64), which would break determinism.
+      const double x = rng.uniform(bounds.lo.x(), bounds.hi.x());
+      const double y = rng.uniform(bounds.lo.y(), bounds.hi.y());
+      const double z = rng.uniform(bounds.lo.z(), bounds.hi.z());
+      target = Vec3(x, y, z);
     }
     // EXTEND tree a one step towards the target.
     const std::int32_t na = nearest(a, target, false);

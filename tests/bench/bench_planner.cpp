@@ -158,8 +158,7 @@ Stope make_stope(int clutter, std::uint64_t seed) {
 Vec3 free_point(const BoxWorld& w, rt::Rng& rng) {
   const Aabb b = w.bounds();
   for (;;) {
-    const Vec3 p(rng.uniform(b.lo.x() + 1, b.hi.x() - 1), rng.uniform(b.lo.y() + 1, b.hi.y() - 1),
-                 rng.uniform(b.lo.z() + 1, b.hi.z() - 1));
+    const Vec3 p = tape::test::uniform_in(rng, b.lo + Vec3::Constant(1), b.hi - Vec3::Constant(1));
     if (w.point_free(p)) return p;
   }
 }
@@ -285,7 +284,7 @@ void BM_Nearest(benchmark::State& s) {
   rt::Rng q(4);
   std::vector<Vec3> pts;
   for (int k = 0; k < 1024; ++k)
-    pts.emplace_back(q.uniform(0, 100), q.uniform(0, 60), q.uniform(0, 40));
+    pts.push_back(tape::test::uniform_in(q, Vec3::Zero(), Vec3(100, 60, 40)));
   std::size_t k = 0;
   for (auto _ : s) benchmark::DoNotOptimize(r.obj.nearest(0, pts[k++ % pts.size()], brute));
   s.counters["tree"] = r.obj.tree_size(0);

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "box_world.h"
+#include "random_world.h"
 #include "tape/planner/sweep.h"
 #include "tape/rt/prng.h"
 
@@ -19,17 +20,19 @@ using test::BoxWorld;
 namespace {
 
 Vec3 rand_vec(rt::Rng& r, double lo, double hi) {
-  return Vec3(r.uniform(lo, hi), r.uniform(lo, hi), r.uniform(lo, hi));
+  return test::uniform_in(r, Vec3::Constant(lo), Vec3::Constant(hi));
 }
 
 Box random_box(rt::Rng& r, bool oriented) {
   BoxWorld w(Aabb{Vec3::Constant(-10), Vec3::Constant(10)}, 0.1);
   const Vec3 c = rand_vec(r, -1.0, 1.0);
-  const Vec3 h(r.uniform(0.2, 1.5), r.uniform(0.2, 1.5), r.uniform(0.2, 1.5));
+  const Vec3 h = test::uniform_in(r, Vec3::Constant(0.2), Vec3::Constant(1.5));
   if (oriented) {
-    const Eigen::Matrix3d rot = (Eigen::AngleAxisd(r.uniform(0, 3), Vec3::UnitZ()) *
-                                 Eigen::AngleAxisd(r.uniform(0, 3), Vec3::UnitY()))
-                                    .toRotationMatrix();
+    const double yaw = r.uniform(0, 3);
+    const double pitch = r.uniform(0, 3);
+    const Eigen::Matrix3d rot =
+        (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY()))
+            .toRotationMatrix();
     w.add_obb(c, h, rot);
   } else {
     w.add_box(c - h, c + h);

@@ -46,9 +46,7 @@ BoxWorld hall(std::uint64_t seed, int pillars, int floating) {
 Vec3 free_point(const BoxWorld& w, rt::Rng& rng) {
   const Aabb b = w.bounds();
   for (;;) {
-    const Vec3 p(rng.uniform(b.lo.x() + 0.5, b.hi.x() - 0.5),
-                 rng.uniform(b.lo.y() + 0.5, b.hi.y() - 0.5),
-                 rng.uniform(b.lo.z() + 0.5, b.hi.z() - 0.5));
+    const Vec3 p = test::uniform_in(rng, b.lo + Vec3::Constant(0.5), b.hi - Vec3::Constant(0.5));
     if (w.point_free(p)) return p;
   }
 }
@@ -144,7 +142,9 @@ TEST(RopeShortcut, DeterministicAndBounded) {
   InlinePath<1024> path;
   planner::RrtResult res;
   do {
-    res = r->plan_path(w, free_point(w, rng), free_point(w, rng), rng, path, raw);
+    const Vec3 a = free_point(w, rng);
+    const Vec3 b = free_point(w, rng);
+    res = r->plan_path(w, a, b, rng, path, raw);
   } while (!res.ok() || res.straight);
   std::vector<Vec3> in(path.begin(), path.end());
   InlinePath<1024> a, b, s1, s2;
@@ -287,7 +287,7 @@ TEST(Rrt, GridNearestEqualsBruteForce) {
   r->plan_path(w, Vec3(1, 1, 1), Vec3(38, 28, 10), g, out, cfg);
   ASSERT_GT(r->tree_size(0) + r->tree_size(1), 50u);
   for (int k = 0; k < 2000; ++k) {
-    const Vec3 q = Vec3(pick.uniform(-5, 45), pick.uniform(-5, 35), pick.uniform(-2, 14));
+    const Vec3 q = test::uniform_in(pick, Vec3(-5, -5, -2), Vec3(45, 35, 14));
     for (int t = 0; t < 2; ++t) ASSERT_EQ(r->nearest(t, q, false), r->nearest(t, q, true)) << k;
   }
 }
@@ -342,8 +342,10 @@ TEST(Rrt, NoHeapAcrossQueries) {
   test::OwnedTether scratch;
   rt::Rng pick(7);
   std::vector<std::pair<Vec3, Vec3>> queries;
-  for (int q = 0; q < 5 * test::kSampleScale; ++q)
-    queries.emplace_back(free_point(w, pick), free_point(w, pick));
+  for (int q = 0; q < 5 * test::kSampleScale; ++q) {
+    const Vec3 a = free_point(w, pick);
+    queries.emplace_back(a, free_point(w, pick));
+  }
   InlinePath<1024> out, rope, rs, ts;
   rt::AllocGuard guard;
   int ok = 0;
@@ -378,7 +380,9 @@ std::uint64_t digest_run() {
   for (int q = 0; q < 8; ++q) {
     rt::Rng rng(123, static_cast<std::uint64_t>(q));
     InlinePath<1024> out;
-    r->plan_path(w, free_point(w, pick), free_point(w, pick), rng, out);
+    const Vec3 a = free_point(w, pick);  // sequenced: argument order is unspecified
+    const Vec3 b = free_point(w, pick);
+    r->plan_path(w, a, b, rng, out);
     for (const Vec3& p : out) h = fnv(h, p);
   }
   rt::Rng rng(5, 7);

@@ -12,6 +12,7 @@
 
 #include "box_world.h"
 #include "fixtures.h"
+#include "random_world.h"
 #include "tape/planner/tether.h"
 #include "tape/rt/alloc_guard.h"
 #include "tape/rt/prng.h"
@@ -382,7 +383,7 @@ TEST(Tether, DeterministicAndAllocationFree) {
   const BoxWorld fat = w.inflated(0.2);
   Vec3 p(-4, 0, 1);
   while (wps.size() < 3000) {
-    const Vec3 q = p + 0.15 * Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.3, 0.3));
+    const Vec3 q = p + 0.15 * test::uniform_in(rng, Vec3(-1, -1, -0.3), Vec3(1, 1, 0.3));
     if (fat.segment_free(p, q) && Aabb{Vec3(-5.5, -5.5, 0.3), Vec3(13.5, 5.5, 4.7)}.contains(q)) {
       wps.push_back(q);
       p = q;

@@ -7,11 +7,18 @@
 
 namespace tape::test {
 
+Vec3 uniform_in(rt::Rng& rng, const Vec3& lo, const Vec3& hi) {
+  const double x = rng.uniform(lo.x(), hi.x());
+  const double y = rng.uniform(lo.y(), hi.y());
+  const double z = rng.uniform(lo.z(), hi.z());
+  return Vec3(x, y, z);
+}
+
 namespace {
 
 Vec3 random_unit(rt::Rng& rng) {
   for (;;) {
-    const Vec3 v(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    const Vec3 v = uniform_in(rng, Vec3::Constant(-1), Vec3::Constant(1));
     const double n = v.norm();
     if (n > 1e-3 && n <= 1.0) return v / n;
   }
@@ -61,11 +68,10 @@ BoxWorld make_hall(rt::Rng& rng, const HallSpec& s) {
     ++i;
   }
   for (int i = 0, tries = 0; i < s.floating && tries < 1000; ++tries) {
-    const Vec3 half(side(s.min_side, s.max_side) / 2, side(s.min_side, s.max_side) / 2,
-                    side(s.min_side, s.max_side) / 2);
-    const Vec3 c(rng.uniform(half.x(), s.size.x() - half.x()),
-                 rng.uniform(half.y(), s.size.y() - half.y()),
-                 rng.uniform(half.z() + 0.5, s.size.z() - half.z() - 0.5));
+    const Vec3 half = 0.5 * uniform_in(rng, Vec3::Constant(s.min_side), Vec3::Constant(s.max_side));
+    const Vec3 c =
+        uniform_in(rng, Vec3(half.x(), half.y(), half.z() + 0.5),
+                   Vec3(s.size.x() - half.x(), s.size.y() - half.y(), s.size.z() - half.z() - 0.5));
     if (near_home(c - half * 1.8, c + half * 1.8, s)) continue;
     if (i < s.oriented) {
       const double yaw = rng.uniform(0.0, std::numbers::pi), tilt = rng.uniform(-0.5, 0.5);
@@ -91,8 +97,7 @@ std::vector<Vec3> random_flight(const BoxWorld& world, rt::Rng& rng, const Vec3&
   };
   auto random_target = [&]() {
     for (;;) {
-      const Vec3 t(rng.uniform(inner.lo.x(), inner.hi.x()), rng.uniform(inner.lo.y(), inner.hi.y()),
-                   rng.uniform(inner.lo.z(), inner.hi.z()));
+      const Vec3 t = uniform_in(rng, inner.lo, inner.hi);
       if (fat.point_free(t)) return t;
     }
   };

@@ -24,6 +24,10 @@ struct HallSpec {
   double pillar_gap = -1.0;     // >= 0: pillars at least this far apart (disjoint footprints)
 };
 
+// A point uniform in the box [lo, hi], drawing x, then y, then z. Never draw several numbers in one
+// argument list: their order is unspecified (GCC orders them differently on x86-64 and aarch64).
+Vec3 uniform_in(rt::Rng& rng, const Vec3& lo, const Vec3& hi);
+
 // A hall with the outside solid, so pillars and beams are attached to floor, ceiling and walls.
 BoxWorld make_hall(rt::Rng& rng, const HallSpec& spec);
 
