@@ -50,9 +50,10 @@
 // conservative from then on. Insertions by slides are refused when full. Counted in
 // stats().contact_overflows and flagged by degraded().
 //
-// Limits of the model (measured in tests/planner/test_tether_reference.cpp): exact where the
-// truth is unique (pillars floor to ceiling: mean error ~1 mm over 100 m flights, max ~0.2 m,
-// never shorter than the taut string); slides follow axis-aligned edges only, so around rotated
+// Limits of the model (measured in tests/planner/test_tether_reference.cpp): where the truth is
+// unique (pillars floor to ceiling) it is never shorter than the taut string and within 1 cm in
+// 289/300 flights of 100 m, but a few flights end metres too long (a contact slid along a face
+// away from its corner and stays there); slides follow axis-aligned edges only, so around rotated
 // boxes contacts converge only through the moves towards the chord; the tether does not collide
 // with itself (paper §VI); an obstacle that appears across the modelled tether (a map update) is
 // not repaired: a blocked last segment is wrapped where it leaves the obstacle on the drone's side
