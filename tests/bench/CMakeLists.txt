@@ -20,3 +20,7 @@ target_link_libraries(bench_global PRIVATE tape::planner tape_flags)
 # CPU time per 1000 received CAN frames (transport, the whole flight node, a heap baseline).
 add_executable(bench_can bench_can.cpp)
 target_link_libraries(bench_can PRIVATE tape::fi benchmark::benchmark tape_flags)
+
+# The tether model and RRT-Rope on exact box worlds (the test support library, no hooks either).
+add_executable(bench_planner bench_planner.cpp)
+target_link_libraries(bench_planner PRIVATE tape_planner_testworld tape::planner benchmark::benchmark tape_flags)
