@@ -11,5 +11,6 @@ void register_tsp(CLI::App& app, int& rc);
 void register_can(CLI::App& app, int& rc);   // can_tool.cpp: `tape can decode|encode`
 void register_emu(CLI::App& app, int& rc);   // emu.cpp: `tape emu`
 void register_world(CLI::App& app, int& rc);
+void register_sim(CLI::App& app, int& rc);     // sim_command.cpp: `tape sim`
 
 }  // namespace tape::hil

@@ -572,12 +572,19 @@ void TetherModel::recompute_costs(std::size_t from) {
                         contacts_[i].absorbed;
 }
 
+void TetherModel::settle(const CollisionSpace& obstacles, std::uint32_t passes) {
+  StepCounts c;
+  for (std::uint32_t k = 0; k < passes && size_ > 1; ++k)
+    if (!slide_pass(obstacles, c)) break;
+}
+
 TetherPrediction TetherModel::predict(const CollisionSpace& obstacles, std::span<const Vec3> path,
                                       TetherModel& scratch) const {
   TetherPrediction p;
   if (!scratch.copy_state_from(*this)) return p;
   double mx = scratch.length();
   for (const Vec3& w : path) mx = std::max(mx, scratch.update(obstacles, w).peak_length);
+  if (!scratch.config_.slide) scratch.settle(obstacles, 4);
   p.max_length = mx;
   p.end_length = scratch.length();
   p.end_contacts = static_cast<std::uint32_t>(scratch.size_);

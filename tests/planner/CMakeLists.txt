@@ -25,3 +25,4 @@ set_tests_properties(test_planner_tether_reference PROPERTIES
 add_test(NAME test_planner_tether_report COMMAND test_planner_tether_reference --gtest_filter=TetherReport.*)
 set_tests_properties(test_planner_tether_report PROPERTIES LABELS slow TIMEOUT 900)
 tape_test(test_planner_path SOURCES test_path.cpp LIBS tape_planner_testworld)
+tape_test(test_planner_tether_map SOURCES test_tether_map.cpp LIBS tape::planner)

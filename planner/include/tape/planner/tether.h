@@ -190,6 +190,13 @@ class TetherModel {
   void set_config(const TetherConfig& c) { config_ = c; }
   std::uint32_t capacity() const { return max_contacts_; }
 
+  // Slides the contacts towards the corners they wrap (the sliding of update(), without a move)
+  // for up to `passes` Gauss–Seidel passes, stopping early when nothing moves. For models flown
+  // with slide off (predictions, the tether shortcut): sliding after every sub-step costs most
+  // of an update, sliding once at the end gives the taut path for a fraction of it.
+  // Time: passes × O(contacts · max_bisections) collision queries at worst.
+  void settle(const CollisionSpace& obstacles, std::uint32_t passes);
+
   // Makes this model a copy of `other`'s state (contacts, drone, max L, counters); its own limits
   // and config stay. False, leaving this model reset at other's home, if other holds more contacts
   // than this model can. O(contacts).

@@ -1,0 +1,345 @@
+#include "sim/mission.h"
+
+#include <octomap/OcTree.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <sstream>
+
+#include "sim/mapper.h"
+#include "sim/true_tether.h"
+#include "tape/fi/octomap_ingest.h"
+#include "tape/hil/can_rig.h"
+#include "tape/rt/alloc_guard.h"
+
+namespace tape::hil {
+
+using planner::Explorer;
+using planner::MissionState;
+
+namespace {
+
+constexpr rt::Nanos kGlobalPeriod = 100 * rt::kMillisecond;
+constexpr rt::Nanos kLocalPeriod = 66'666'667;
+constexpr rt::Nanos kVehiclePeriod = 20 * rt::kMillisecond;
+constexpr rt::Nanos kCanPeriod = 2 * rt::kMillisecond;
+
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+CycleFigures figures(const rt::TaskStats& s) {
+  CycleFigures f;
+  f.count = s.cycles();
+  f.p50_us = static_cast<double>(s.runtime().percentile(0.5)) / 1e3;
+  f.p99_us = static_cast<double>(s.runtime().percentile(0.99)) / 1e3;
+  f.max_us = static_cast<double>(s.runtime().max()) / 1e3;
+  return f;
+}
+
+// The planner's limits for this world: the map covers V; the rest are the planner's defaults.
+planner::ExplorerLimits limits_for(const World& w, const MissionConfig& c) {
+  planner::ExplorerLimits l;
+  l.map = w.map_limits(c.resolution);
+  l.map.robot_radius = c.robot_radius;
+  return l;
+}
+
+}  // namespace
+
+std::string check_config(const MissionConfig& c) {
+  auto finite_pos = [](double v) { return std::isfinite(v) && v > 0; };
+  if (!finite_pos(c.speed) || c.speed > 20) return "--speed must be in (0, 20] m/s";
+  if (!finite_pos(c.resolution) || c.resolution < 0.02 || c.resolution > 2.0)
+    return "--resolution must be in [0.02, 2] m";
+  if (!std::isfinite(c.robot_radius) || c.robot_radius < 0 || c.robot_radius > 9 * c.resolution)
+    return "--robot-radius must be in [0, 9 voxels]";
+  const double ks[] = {c.k1, c.k2, c.k3, c.k4};
+  for (double k : ks)
+    if (!std::isfinite(k) || k < 0 || k > 1e4) return "--k: every k must be in [0, 10000]";
+  if (!std::isfinite(c.l_max) || c.l_max < 0) return "--l-max must be >= 0 m (0: the world's L_MAX)";
+  if (!finite_pos(c.scan_period) || c.scan_period > 60) return "--scan-period must be in (0, 60] s";
+  if (!finite_pos(c.max_time)) return "--max-time must be > 0 s";
+  const std::string lidar = Lidar::check(c.lidar);
+  if (!lidar.empty()) return lidar;
+  return {};
+}
+
+Mission::~Mission() = default;
+
+const octomap::OcTree& Mission::tree() const { return mapper_->tree(); }
+
+std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* error) {
+  *error = check_config(c);
+  if (!error->empty()) return nullptr;
+  std::unique_ptr<Mission> m(new Mission());
+  m->config_ = c;
+  WorldOptions wo;
+  wo.resolution = c.resolution;
+  wo.seed = c.seed;
+  wo.home = c.home;
+  wo.robot_radius = c.robot_radius;
+  wo.sensor_range = c.lidar.range;
+  m->world_ = make_world(c.world, wo, error);
+  if (!m->world_) return nullptr;
+  const World& w = *m->world_;
+
+  // The planner, carved from one block, as on the flight computer.
+  const planner::ExplorerLimits lim = limits_for(w, c);
+  const planner::LimitsCheck lc = planner::check_limits(lim.map);
+  if (!lc.ok) {
+    *error = std::string(c.world) + ": " + lc.message;
+    return nullptr;
+  }
+  Explorer::plan(m->plan_, lim);
+  m->block_ = rt::MemoryBlock::allocate(m->plan_.total_bytes());
+  rt::Carver carver(m->plan_, m->block_);
+  m->explorer_ = std::make_unique<Explorer>();
+  if (!m->explorer_->init(carver, lim) || !carver.complete()) {
+    *error = std::string("planner: cannot set up the planner (") + carver.error() + ")";
+    return nullptr;
+  }
+  planner::ExplorerConfig ec;
+  ec.kind = c.planner;
+  ec.k1 = c.k1;
+  ec.k2 = c.k2;
+  ec.k3 = c.k3;
+  ec.k4 = c.k4;
+  ec.l_max = c.l_max > 0 ? c.l_max : w.l_max();
+  ec.seed = c.seed;
+  m->explorer_->start(w.home(), ec);
+
+  m->mapper_ = std::make_unique<Mapper>(w, c.lidar);
+  m->ingest_ = std::make_unique<fi::OctomapIngest>(m->explorer_->map().grid());
+  const std::string fit = m->ingest_->check(m->mapper_->tree());
+  if (!fit.empty()) {
+    *error = "map: " + fit;
+    return nullptr;
+  }
+  m->queue_ = std::make_unique<planner::MapChangeQueue>();
+  m->true_tether_ = std::make_unique<TrueTether>(w.truth(), w.home());
+  if (c.can || !c.can_faults.empty()) {
+    CanRigConfig rc;
+    std::string err;
+    if (!parse_can_faults(c.can_faults, rc.faults, err)) {
+      *error = err;
+      return nullptr;
+    }
+    m->can_ = std::make_unique<CanRig>(rc);
+  }
+  m->pos_ = w.home();
+  m->trajectory_.push_back(m->pos_);
+
+  // The lock-step task table.
+  const rt::Nanos scan = rt::from_seconds(c.scan_period);
+  m->runner_.add({"sensor", scan, 0, 0, -1, scan, 0}, &Mission::sensor_task, m.get());
+  m->runner_.add({"global", kGlobalPeriod, 0, 0, -1, kGlobalPeriod, 0}, &Mission::global_task, m.get());
+  m->runner_.add({"local", kLocalPeriod, 0, 0, -1, kLocalPeriod, 0}, &Mission::local_task, m.get());
+  m->runner_.add({"vehicle", kVehiclePeriod, 0, 0, -1, kVehiclePeriod, 0}, &Mission::vehicle_task, m.get());
+  if (m->can_) m->runner_.add({"can", kCanPeriod, 0, 0, -1, kCanPeriod, 0}, &Mission::can_task, m.get());
+  static const char* kGlobalPhases[] = {"map", "frontier", "costs", "tsp"};
+  static const char* kLocalPhases[] = {"tether", "follow", "plan"};
+  for (const char* p : kGlobalPhases) m->runner_.stats(1).add_phase(p);
+  for (const char* p : kLocalPhases) m->runner_.stats(2).add_phase(p);
+  m->recorders_.emplace_back(m->runner_.stats(1));
+  m->recorders_.emplace_back(m->runner_.stats(2));
+  m->result_.planner_memory_bytes = m->plan_.total_bytes();
+  m->result_.l_max_m = ec.l_max;
+  return m;
+}
+
+void Mission::sensor_task(void* self, const rt::Tick&) {
+  auto* m = static_cast<Mission*>(self);
+  m->mapper_->scan(m->pos_);
+  ++m->result_.scans;
+  m->ingest_->add_changes(m->mapper_->tree());
+  m->ingest_->pump(*m->queue_);
+}
+
+void Mission::global_task(void* self, const rt::Tick& t) {
+  auto* m = static_cast<Mission*>(self);
+  if (m->done_) return;
+  m->ingest_->pump(*m->queue_);  // what did not fit at the last scan
+  planner::PlannerInput in;
+  in.now = t.release;
+  in.position = m->pos_;
+  in.changes = m->queue_.get();
+  in.device = m->device_;
+  rt::PhaseRecorder& rec = m->recorders_[0];
+  rt::AllocGuard guard;
+  rec.begin();
+  m->last_global_ = m->explorer_->global_cycle(in, rec.probe());
+  m->result_.heap_allocations_after_init += guard.allocations();
+  if (m->snapshot_) m->snapshot_->maybe_capture(*m, rt::to_seconds(t.release));
+}
+
+void SnapshotRecorder::maybe_capture(const Mission& m, double t) {
+  if (t - last_look_ < 5.0) return;
+  last_look_ = t;
+  const planner::GlobalOutput& g = m.last_global();
+  if (snap_.taken && g.clusters <= snap_.clusters) return;
+  const planner::Explorer& e = m.explorer();
+  Snapshot s;
+  s.taken = true;
+  s.t = t;
+  s.clusters = g.clusters;
+  s.drone = m.trajectory().back();
+  s.trajectory_points = m.trajectory().size();
+  const auto& grid = e.map().grid();
+  for (const planner::Cluster& c : e.global().frontiers().clusters())
+    for (const planner::FrontierVoxel& v : e.global().frontiers().voxels(c)) s.frontiers.push_back(grid.center(v.index));
+  for (std::size_t i = 0; i < g.tour.size(); ++i) {
+    s.tour.push_back(g.tour[i]);
+    if (i > 0 && i + 1 < g.tour.size()) s.viewpoints.push_back(g.tour[i]);
+  }
+  for (const planner::Contact& c : e.tether().contacts()) {
+    s.tether.push_back(c.p);
+    s.contacts.push_back(c.p);
+  }
+  s.tether.push_back(s.drone);
+  for (int o = 0; o < planner::kPathOptions; ++o) {
+    const auto p = e.local().option_path(static_cast<planner::PathOption>(o));
+    s.options.emplace_back(p.begin(), p.end());
+  }
+  if (g.have_goal) s.goal = g.goal;
+  snap_ = std::move(s);
+}
+
+void Mission::local_task(void* self, const rt::Tick& t) {
+  auto* m = static_cast<Mission*>(self);
+  if (m->done_) return;
+  planner::PlannerInput in;
+  in.now = t.release;
+  in.position = m->pos_;
+  in.device = m->device_;
+  rt::PhaseRecorder& rec = m->recorders_[1];
+  std::uint64_t allocs;
+  {
+    rt::AllocGuard guard;
+    rec.begin();
+    m->explorer_->local_cycle(in, rec.probe());
+    allocs = guard.allocations();
+  }
+  m->result_.heap_allocations_after_init += allocs;
+  const planner::PlannerOutput& out = m->explorer_->output();
+  if (out.replanned && std::getenv("TAPE_DEBUG_LOCAL")) {
+    const planner::LocalPlan& lp = m->explorer_->local().result();
+    std::fprintf(stderr, "t=%.1f %s L=%.1f cp=%u chosen=%s q=%u fail=%u snapfail=%u |", rt::to_seconds(t.release),
+                 planner::to_string(out.state), out.tether_length, out.contacts, planner::to_string(lp.chosen),
+                 lp.rrt_queries, lp.rrt_failures, lp.snap_failures);
+    for (int o = 0; o < planner::kPathOptions; ++o) {
+      const planner::OptionScore& sc = lp.options[o];
+      if (sc.built)
+        std::fprintf(stderr, " %s:%s c=%.1f maxL=%.1f L=%.1f cp=%u f=%.0f", planner::to_string(static_cast<planner::PathOption>(o)),
+                     sc.ok ? "ok" : "FAIL", sc.cost, sc.max_length, sc.end_length, sc.end_contacts, sc.f);
+    }
+    std::fprintf(stderr, "\n");
+  }
+  m->setpoints_.assign(out.setpoints.begin(), out.setpoints.end());
+  m->samples_.push_back({rt::to_seconds(t.release), m->pos_, m->true_tether_->length(), out.tether_length,
+                         out.contacts, out.state, out.chosen});
+  if (out.state == MissionState::kDone) m->done_ = true;
+}
+
+void Mission::vehicle_task(void* self, const rt::Tick& t) {
+  auto* m = static_cast<Mission*>(self);
+  m->now_ = t.release;
+  if (m->done_) return;
+  // A holonomic point flying the setpoint path at constant speed.
+  double left = m->config_.speed * rt::to_seconds(kVehiclePeriod);
+  std::size_t i = 1;
+  Vec3 p = m->pos_;
+  while (left > 0 && i < m->setpoints_.size()) {
+    const Vec3 d = m->setpoints_[i] - p;
+    const double n = d.norm();
+    if (n <= left) {
+      p = m->setpoints_[i];
+      left -= n;
+      ++i;
+    } else {
+      p += d * (left / n);
+      left = 0;
+    }
+  }
+  if ((p - m->pos_).squaredNorm() > 0) {
+    m->result_.distance_m += (p - m->pos_).norm();
+    m->pos_ = p;
+    m->trajectory_.push_back(p);
+    m->true_tether_->step(p);
+  }
+}
+
+void Mission::can_task(void* self, const rt::Tick& t) {
+  auto* m = static_cast<Mission*>(self);
+  const CanRigState& s = m->can_->step(t.release, m->explorer_->tether().length(), m->true_tether_->length());
+  switch (s.health.action) {
+    case fi::SafeAction::None: m->device_ = planner::DeviceRequest::kNone; break;
+    case fi::SafeAction::Hold: m->device_ = planner::DeviceRequest::kHold; break;
+    case fi::SafeAction::ReturnHome: m->device_ = planner::DeviceRequest::kReturnHome; break;
+  }
+}
+
+const MissionResult& Mission::run(const ProgressFn& progress, SnapshotRecorder* snapshot) {
+  snapshot_ = snapshot;
+  const double cpu0 = cpu_seconds();
+  const rt::Nanos end = rt::from_seconds(config_.max_time);
+  rt::Nanos next_report = 0;
+  while (!done_ && runner_.now() < end) {
+    runner_.step();
+    if (progress && runner_.now() >= next_report) {
+      progress(mapper_->explored_fraction(), rt::to_seconds(runner_.now()),
+               planner::to_string(explorer_->output().state));
+      next_report = runner_.now() + 2 * rt::kSecond;
+    }
+  }
+  result_.timed_out = !done_;
+  result_.cpu_s = cpu_seconds() - cpu0;
+  if (std::getenv("TAPE_DEBUG_TASKS")) {
+    const rt::TaskStats* t[rt::LockstepRunner::kMaxTasks];
+    for (std::size_t i = 0; i < runner_.task_count(); ++i) t[i] = &runner_.stats(i);
+    rt::print_task_table(stderr, t, runner_.task_count());
+    for (std::size_t i = 0; i < runner_.task_count(); ++i)
+      std::fprintf(stderr, "%s total %.2f s\n", t[i]->name(), t[i]->runtime().mean() * static_cast<double>(t[i]->cycles()) * 1e-9);
+  }
+  finish();
+  return result_;
+}
+
+void Mission::finish() {
+  MissionResult& r = result_;
+  const planner::PlannerOutput& out = explorer_->output();
+  r.world = world_->name();
+  r.planner = planner::to_string(config_.planner);
+  r.seed = config_.seed;
+  r.end_state = planner::to_string(out.state);
+  r.return_reason = planner::to_string(out.reason);
+  r.returned_home = out.state == MissionState::kDone;
+  r.mission_time_s = rt::to_seconds(runner_.now());
+  true_tether_->settle(20000);  // the final length, fully relaxed
+  r.max_tether_m = true_tether_->max_length();
+  r.final_tether_m = true_tether_->length();
+  r.model_max_tether_m = explorer_->tether().max_length();
+  r.model_final_tether_m = explorer_->tether().length();
+  r.explored_fraction = explored_fraction(*world_, explorer_->map());
+  r.contact_points_max = explorer_->diagnostics().contacts_max;
+  r.completed = r.returned_home && out.reason == planner::ReturnReason::kExplored;
+  r.global = figures(runner_.stats(1));
+  r.local = figures(runner_.stats(2));
+  r.diagnostics = explorer_->diagnostics();
+  if (can_) {
+    r.can = true;
+    const fi::DeviceHealth& h = can_->state().health;
+    r.can_holds = static_cast<std::uint32_t>(h.holds);
+    r.can_return_homes = static_cast<std::uint32_t>(h.return_homes);
+    std::ostringstream reasons;
+    for (std::uint32_t bit = 1; bit; bit <<= 1)
+      if (h.cause & bit) reasons << (reasons.tellp() > 0 ? "," : "") << fi::health::name(bit);
+    r.can_reasons = reasons.str();
+  }
+}
+
+}  // namespace tape::hil

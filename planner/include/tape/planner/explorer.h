@@ -1,0 +1,172 @@
+// The exploration loop (paper Alg. 2 + Alg. 3): the global cycle (10 Hz) and the local cycle
+// (15 Hz) wired together around one planner map, with the mission's state machine:
+//
+//   kExplore ──(no frontier left / none the tether can reach / device or operator asks)──▶ kReturnHome
+//   kReturnHome ──(at home)──▶ kDone
+//   any ──(device: hold)──▶ kHold ──(device clears)──▶ back;  (device: return home)──▶ kReturnHome
+//
+// Replanning follows the paper: the local planner runs on every map update, on a new goal, when
+// the path ahead left Ξ^E, and when the path ran out; between those, the local cycle only
+// updates the tether model and the breadcrumbs and hands out the rest of the current path. When
+// no path can be found: while exploring, the goal is set aside (the global cycle picks another
+// next time); while returning home, the drone retraces its breadcrumbs — the way it came, which
+// the tether followed too.
+//
+// Inputs and outputs are plain structs: pose, time and map changes in; setpoints, the chosen
+// option and diagnostics out. The two cycles share the map and are not to be called concurrently
+// (the flight daemon runs both on one planner thread).
+//
+// Baselines (paper Fig. 3) by PlannerKind: kTape (TSP + local options), kTsp (TSP, T_G only),
+// kNearest (nearest, T_G), kNearestLocal (nearest + local options: the paper's nearest*),
+// kBiggest (largest cluster, T_G), kGtape (tether-charged TSP, T_G), kGtapeLocal (+ local options).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "tape/planner/global_planner.h"
+#include "tape/planner/local_planner.h"
+#include "tape/planner/map.h"
+#include "tape/planner/tether.h"
+#include "tape/rt/fixed_vector.h"
+#include "tape/rt/histogram.h"
+#include "tape/rt/memory_plan.h"
+#include "tape/rt/spsc_queue.h"
+#include "tape/rt/time.h"
+
+namespace tape::planner {
+
+// Map changes from the ingest side (OctoMap change detection, the vehicle link) to the planner.
+using MapChangeQueue = rt::SpscQueue<VoxelChange, std::size_t{1} << 16>;
+
+enum class PlannerKind : std::uint8_t { kTape, kTsp, kNearest, kNearestLocal, kBiggest, kGtape, kGtapeLocal };
+const char* to_string(PlannerKind k);
+// Parses "tape", "tsp", "nearest", "nearest-local", "biggest", "gtape", "gtape-local".
+bool parse_planner_kind(const char* s, PlannerKind* out);
+
+enum class MissionState : std::uint8_t { kExplore, kReturnHome, kDone, kHold };
+enum class ReturnReason : std::uint8_t { kNone, kExplored, kTether, kNoPath, kDevice };
+const char* to_string(MissionState s);
+const char* to_string(ReturnReason r);
+
+// What the devices ask of the planner (fi::DeviceHealth's action, decoupled from the CAN layer).
+enum class DeviceRequest : std::uint8_t { kNone, kHold, kReturnHome };
+
+struct ExplorerLimits {
+  MapLimits map;
+  GlobalLimits global;
+  LocalLimits local;
+  TetherLimits tether;
+  std::size_t max_changes_per_cycle = 20000;  // map changes applied per global cycle
+};
+
+struct ExplorerConfig {
+  PlannerKind kind = PlannerKind::kTape;
+  double k1 = 1.0, k2 = 7.0, k3 = 1.0, k4 = 10.0;
+  double l_max = 1e9;
+  std::uint64_t seed = 1;
+  double arrive_radius = 0.5;   // a goal counts as reached this close, metres
+  double home_radius = 0.5;     // the mission is done this close to home while returning
+  double lookahead = 3.0;       // metres of the path ahead re-checked in Ξ^E every local cycle
+  int max_plan_age_cycles = 45; // replan at least this often (local cycles) even if nothing changed
+  int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
+  rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
+  FrontierFilters filters;
+};
+
+struct PlannerInput {
+  rt::Nanos now = 0;
+  Vec3 position = Vec3::Zero();
+  MapChangeQueue* changes = nullptr;  // drained by the global cycle (bounded)
+  DeviceRequest device = DeviceRequest::kNone;
+};
+
+inline constexpr std::size_t kMaxSetpoints = 256;
+
+struct ExplorerDiagnostics {
+  std::uint64_t local_cycles = 0;
+  std::uint64_t global_cycles = 0;
+  std::uint64_t replans = 0;
+  std::uint64_t plan_failures = 0;
+  std::uint64_t retrace_fallbacks = 0;
+  std::uint64_t goals_set_aside = 0;   // no path found
+  std::uint64_t goals_not_cleared = 0; // reached, but the cluster stayed
+  std::uint64_t option_chosen[kPathOptions] = {};
+  std::uint64_t map_changes = 0;
+  std::uint64_t setpoints_truncated = 0;
+  std::uint32_t contacts_max = 1;
+};
+
+struct PlannerOutput {
+  MissionState state = MissionState::kExplore;
+  ReturnReason reason = ReturnReason::kNone;
+  rt::FixedVector<Vec3, kMaxSetpoints> setpoints;  // the path ahead, from the drone
+  bool replanned = false;
+  PathOption chosen = PathOption::kG;
+  bool have_goal = false;
+  Vec3 goal = Vec3::Zero();
+  double tether_length = 0.0;
+  double tether_max = 0.0;
+  std::uint32_t contacts = 1;
+};
+
+enum class LocalPhase : int { kTether = 0, kFollow = 1, kPlan = 2 };
+
+class Explorer {
+ public:
+  static void plan(rt::MemoryPlan& plan, const ExplorerLimits& l);
+  bool init(rt::Carver& carver, const ExplorerLimits& l);
+
+  // A new mission from `home` (must be in V). Clears the map.
+  void start(const Vec3& home, const ExplorerConfig& config);
+
+  // 10 Hz. Returns the global planner's output (the tour, clusters) for display.
+  const GlobalOutput& global_cycle(const PlannerInput& in, const rt::PhaseProbe& probe = {});
+  // 15 Hz.
+  const PlannerOutput& local_cycle(const PlannerInput& in, const rt::PhaseProbe& probe = {});
+
+  const PlannerMap& map() const { return map_; }
+  PlannerMap& map() { return map_; }
+  const TetherModel& tether() const { return tether_; }
+  const GlobalPlanner& global() const { return global_; }
+  const LocalPlanner& local() const { return local_; }
+  const PlannerOutput& output() const { return out_; }
+  const ExplorerDiagnostics& diagnostics() const { return diag_; }
+  const ExplorerConfig& config() const { return config_; }
+  const Vec3& home() const { return home_; }
+  std::span<const Vec3> path() const { return path_.span(); }
+
+ private:
+  bool path_ahead_free(const Vec3& pos) const;
+  void adopt(std::span<const Vec3> p);
+  void retrace_home(const Vec3& pos);
+  void emit_setpoints(const Vec3& pos);
+
+  ExplorerLimits limits_{};
+  ExplorerConfig config_{};
+  PlannerMap map_;
+  GlobalPlanner global_;
+  LocalPlanner local_;
+  TetherModel tether_;
+  rt::BoundedVector<VoxelChange> batch_;
+  rt::BoundedVector<Vec3> path_;
+  std::size_t path_next_ = 0;
+  Vec3 home_ = Vec3::Zero();
+  MissionState state_ = MissionState::kExplore;
+  MissionState before_hold_ = MissionState::kExplore;
+  ReturnReason reason_ = ReturnReason::kNone;
+  bool have_goal_ = false;
+  Vec3 goal_ = Vec3::Zero();
+  std::uint32_t goal_id_ = 0;
+  bool need_plan_ = true;
+  bool map_changed_ = false;
+  int plan_age_ = 0;
+  bool reached_ = false;        // the last goal was reached at reached_at_
+  Vec3 reached_pos_ = Vec3::Zero();
+  rt::Nanos reached_at_ = 0;
+  PlannerOutput out_{};
+  ExplorerDiagnostics diag_{};
+};
+
+}  // namespace tape::planner

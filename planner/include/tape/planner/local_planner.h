@@ -1,0 +1,109 @@
+// The local path planner (paper Alg. 3, §IV-D). From the drone to the goal it builds up to five
+// path options and keeps the one that minimises the decision function (5):
+//
+//   f = k1·c(T) + k2·max L along T + k3·L at the goal + k4·CP at the goal
+//
+//  T_G      RRT-Rope(current, goal)
+//  T_HG     RopeShortcut(τ1 + τ2): τ1 = RRT-Rope(current, home), τ2 = RRT-Rope(home, goal)
+//  T^t_HG   TetherShortcut(τ1 + τ2)
+//  T_CPG    RopeShortcut(τ0 + τ1 … τn + τ2): back through the contact points CP_n … CP_1 = home
+//  T^t_CPG  TetherShortcut(the same)
+//
+// with the paper's rules: with one contact point (the tether straight from home) and a return
+// home, T_G alone; T_CPG and T^t_CPG need more than one contact; T_HG and T^t_HG are not built
+// when the goal is home. The tether terms come from the tether model flown along each option
+// from its current state (TetherModel::predict), in the obstacle space. Contact points lie on
+// obstacle corners, outside Ξ^E: each is replaced by the nearest Ξ^E point before it is used as a
+// path-segment end.
+//
+// Pure and deterministic: RRT randomness from rt::Rng(seed, option) streams. Memory: fixed path
+// buffers from the plan. Time: up to 4 + contacts RRT-Rope queries, 2 rope shortcuts, 2 tether
+// shortcuts and 5 tether predictions per call; each bounded by its own limits.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "tape/planner/map.h"
+#include "tape/planner/buffer.h"
+#include "tape/planner/path.h"
+#include "tape/planner/rrt.h"
+#include "tape/planner/tether.h"
+#include "tape/rt/memory_plan.h"
+
+namespace tape::planner {
+
+enum class PathOption : std::uint8_t { kG = 0, kHG = 1, kHGt = 2, kCPG = 3, kCPGt = 4 };
+inline constexpr int kPathOptions = 5;
+const char* to_string(PathOption o);
+
+struct LocalLimits {
+  std::size_t max_path_points = 2048;  // per option (and per assembly buffer)
+  RrtLimits rrt;
+  TetherLimits tether;                 // of the scratch models (predictions, tether shortcut)
+};
+
+struct LocalConfig {
+  double k1 = 1.0, k2 = 7.0, k3 = 1.0, k4 = 10.0;  // the paper's comparison setting
+  bool options = true;       // false: T_G only (the baselines without the local planner)
+  double snap_radius = 2.0;  // metres: a contact point's stand-in in Ξ^E must be this close
+  RrtConfig rrt;
+  RopeConfig rope;
+  // Tether predictions fly each option in steps of this many voxels (the sweeps between steps are
+  // still checked whole, so a coarser step costs precision of the contact positions, not homotopy).
+  double predict_step_voxels = 4.0;
+};
+
+struct OptionScore {
+  bool built = false;       // the option was asked for (the skipping rules allow it)
+  bool ok = false;          // and a path was found
+  double cost = 0.0;        // path length, metres
+  double max_length = 0.0;  // max tether along it
+  double end_length = 0.0;  // tether at its end
+  std::uint32_t end_contacts = 0;
+  double f = 0.0;
+};
+
+struct LocalPlan {
+  bool ok = false;
+  PathOption chosen = PathOption::kG;
+  OptionScore options[kPathOptions];
+  std::uint32_t rrt_queries = 0;
+  std::uint32_t rrt_failures = 0;
+  std::uint32_t snap_failures = 0;  // contact points without a Ξ^E stand-in: T_CPG not built
+};
+
+class LocalPlanner {
+ public:
+  static void plan(rt::MemoryPlan& plan, const LocalLimits& l);
+  bool init(rt::Carver& carver, const LocalLimits& l);
+  void set_config(const LocalConfig& c) { config_ = c; }
+  const LocalConfig& config() const { return config_; }
+
+  // Plans from `current` to `goal` (rth: the goal is home). `tether` is the model of the tether
+  // flown so far (its home is CP_1). The chosen path starts at `current` and ends at `goal`.
+  const LocalPlan& plan(const PlannerMap& map, const TetherModel& tether, const Vec3& current,
+                        const Vec3& goal, bool rth, std::uint64_t seed);
+
+  std::span<const Vec3> path() const { return paths_[static_cast<int>(result_.chosen)].span(); }
+  std::span<const Vec3> option_path(PathOption o) const { return paths_[static_cast<int>(o)].span(); }
+  const LocalPlan& result() const { return result_; }
+
+ private:
+  bool rope_query(const PlannerMap& map, const Vec3& a, const Vec3& b, std::uint64_t seed,
+                  std::uint64_t stream, Path& out);
+  bool append(Path& dst, std::span<const Vec3> src);
+  void score(const PlannerMap& map, const TetherModel& tether, PathOption o);
+  bool snap(const PlannerMap& map, const Vec3& p, Vec3* out) const;
+
+  LocalLimits limits_{};
+  LocalConfig config_{};
+  Path paths_[kPathOptions];
+  Path tau1_, tau2_, chain_, piece_, assembled_, rope_scratch_, predict_path_;
+  RrtRope rrt_;
+  TetherModel scratch_;
+  TetherModel shortcut_model_;
+  LocalPlan result_{};
+};
+
+}  // namespace tape::planner

@@ -1,0 +1,277 @@
+#include "tape/planner/explorer.h"
+
+#include <cstring>
+
+namespace tape::planner {
+
+namespace {
+
+struct KindTraits {
+  const char* name;
+  GoalSelection selection;
+  bool options;
+};
+constexpr KindTraits kKinds[] = {
+    {"tape", GoalSelection::kTsp, true},          {"tsp", GoalSelection::kTsp, false},
+    {"nearest", GoalSelection::kNearest, false},  {"nearest-local", GoalSelection::kNearest, true},
+    {"biggest", GoalSelection::kBiggest, false},  {"gtape", GoalSelection::kTetherTsp, false},
+    {"gtape-local", GoalSelection::kTetherTsp, true},
+};
+const KindTraits& traits(PlannerKind k) { return kKinds[static_cast<int>(k)]; }
+
+}  // namespace
+
+const char* to_string(PlannerKind k) { return traits(k).name; }
+
+bool parse_planner_kind(const char* s, PlannerKind* out) {
+  for (int i = 0; i < 7; ++i)
+    if (std::strcmp(s, kKinds[i].name) == 0) {
+      *out = static_cast<PlannerKind>(i);
+      return true;
+    }
+  return false;
+}
+
+const char* to_string(MissionState s) {
+  switch (s) {
+    case MissionState::kExplore: return "explore";
+    case MissionState::kReturnHome: return "return_home";
+    case MissionState::kDone: return "done";
+    case MissionState::kHold: return "hold";
+  }
+  return "?";
+}
+
+const char* to_string(ReturnReason r) {
+  switch (r) {
+    case ReturnReason::kNone: return "none";
+    case ReturnReason::kExplored: return "explored";
+    case ReturnReason::kTether: return "tether";
+    case ReturnReason::kNoPath: return "no_path";
+    case ReturnReason::kDevice: return "device";
+  }
+  return "?";
+}
+
+void Explorer::plan(rt::MemoryPlan& plan, const ExplorerLimits& l) {
+  PlannerMap::plan(plan, l.map);
+  GlobalPlanner::plan(plan, l.global);
+  LocalPlanner::plan(plan, l.local);
+  TetherModel::plan(plan, l.tether);
+  plan.add<VoxelChange>("explorer.batch", l.max_changes_per_cycle);
+  plan.add<Vec3>("explorer.path", l.local.max_path_points);
+}
+
+bool Explorer::init(rt::Carver& c, const ExplorerLimits& l) {
+  limits_ = l;
+  if (!map_.init(c, l.map) || !global_.init(c, l.global) || !local_.init(c, l.local) ||
+      !tether_.init(c, l.tether))
+    return false;
+  auto* b = c.take<VoxelChange>("explorer.batch", l.max_changes_per_cycle);
+  auto* p = c.take<Vec3>("explorer.path", l.local.max_path_points);
+  if (!c.ok()) return false;
+  batch_.init(b, l.max_changes_per_cycle);
+  path_.init(p, l.local.max_path_points);
+  return true;
+}
+
+void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
+  config_ = config;
+  home_ = home;
+  map_.reset();  // every voxel unknown again
+  GlobalConfig g = global_.config();
+  g.selection = traits(config.kind).selection;
+  g.l_max = config.l_max;
+  global_.set_config(g);
+  global_.reset(home, config.filters);
+  LocalConfig lc = local_.config();
+  lc.k1 = config.k1;
+  lc.k2 = config.k2;
+  lc.k3 = config.k3;
+  lc.k4 = config.k4;
+  lc.options = traits(config.kind).options;
+  local_.set_config(lc);
+  tether_.reset(home);
+  path_.clear();
+  path_next_ = 0;
+  state_ = MissionState::kExplore;
+  reason_ = ReturnReason::kNone;
+  have_goal_ = false;
+  goal_id_ = 0;
+  need_plan_ = true;
+  map_changed_ = false;
+  plan_age_ = 0;
+  reached_ = false;
+  out_ = PlannerOutput{};
+  diag_ = ExplorerDiagnostics{};
+}
+
+const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::PhaseProbe& probe) {
+  ++diag_.global_cycles;
+  batch_.clear();
+  if (in.changes) {
+    VoxelChange c;
+    while (!batch_.full() && in.changes->try_pop(c)) batch_.push_back(c);
+  }
+  const GlobalOutput& g = global_.cycle(map_, in.position, batch_.span(), batch_.size(), probe);
+  diag_.map_changes += g.map_changes;
+  if (g.map_changes > 0) map_changed_ = true;
+  if (state_ == MissionState::kExplore) {
+    if (g.return_home) {
+      state_ = MissionState::kReturnHome;
+      reason_ = g.beyond_tether ? ReturnReason::kTether : ReturnReason::kExplored;
+      need_plan_ = true;
+    } else if (g.have_goal && reached_ && (g.goal - reached_pos_).norm() <= GlobalPlanner::kAsideRadius) {
+      // The goal just reached is still the best: its cluster has not been cleared yet. Give the
+      // scans time; if it stays, it cannot be seen from there: set it aside.
+      if (in.now - reached_at_ > config_.linger) {
+        ++diag_.goals_not_cleared;
+        global_.set_aside(g.goal, config_.aside_cycles);
+        reached_ = false;
+      }
+    } else if (g.have_goal && (!have_goal_ || g.goal_id != goal_id_ || (g.goal - goal_).norm() > 0.5)) {
+      have_goal_ = true;
+      goal_ = g.goal;
+      goal_id_ = g.goal_id;
+      need_plan_ = true;
+      reached_ = false;
+    }
+  }
+  return g;
+}
+
+bool Explorer::path_ahead_free(const Vec3& pos) const {
+  // The stretch the drone flies next, up to `lookahead` metres.
+  double left = config_.lookahead;
+  Vec3 a = pos;
+  for (std::size_t i = path_next_; i < path_.size() && left > 0.0; ++i) {
+    if (!map_.xi().segment_free(a, path_[i])) return false;
+    left -= (path_[i] - a).norm();
+    a = path_[i];
+  }
+  return true;
+}
+
+void Explorer::adopt(std::span<const Vec3> p) {
+  path_.assign(p);
+  path_next_ = path_.size() > 1 ? 1 : 0;  // p[0] is the drone's own position
+}
+
+void Explorer::retrace_home(const Vec3& pos) {
+  ++diag_.retrace_fallbacks;
+  path_.clear();
+  path_.push_back(pos);
+  Vec3 crumbs[kMaxSetpoints];
+  const std::size_t n = global_.roadmap().path_to_home(crumbs, kMaxSetpoints);
+  for (std::size_t i = 0; i < n; ++i) path_.push_back(crumbs[i]);
+  if (n == 0 || (path_.back() - home_).norm() > 1e-9) path_.push_back(home_);
+  path_next_ = 1;
+}
+
+void Explorer::emit_setpoints(const Vec3& pos) {
+  out_.setpoints.clear();
+  out_.setpoints.push_back(pos);
+  for (std::size_t i = path_next_; i < path_.size(); ++i)
+    if (!out_.setpoints.push_back(path_[i])) {
+      ++diag_.setpoints_truncated;
+      break;
+    }
+}
+
+const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::PhaseProbe& probe) {
+  ++diag_.local_cycles;
+  const Vec3 pos = in.position;
+  out_.replanned = false;
+
+  // Alg. 1 with the newest pose, and the breadcrumbs of the flown path.
+  tether_.update(map_.obstacles(), pos);
+  global_.observe_drone(map_, pos);
+  if (tether_.contact_count() > diag_.contacts_max)
+    diag_.contacts_max = static_cast<std::uint32_t>(tether_.contact_count());
+  probe.mark(static_cast<int>(LocalPhase::kTether));
+
+  // Device requests come first.
+  if (in.device == DeviceRequest::kHold && state_ != MissionState::kDone) {
+    if (state_ != MissionState::kHold) before_hold_ = state_;
+    state_ = MissionState::kHold;
+  } else if (state_ == MissionState::kHold) {
+    state_ = before_hold_;
+    need_plan_ = true;
+  }
+  if (in.device == DeviceRequest::kReturnHome &&
+      (state_ == MissionState::kExplore || (state_ == MissionState::kHold && before_hold_ == MissionState::kExplore))) {
+    if (state_ == MissionState::kHold) before_hold_ = MissionState::kReturnHome;
+    else state_ = MissionState::kReturnHome;
+    reason_ = ReturnReason::kDevice;
+    need_plan_ = true;
+  }
+
+  // Progress along the path: skip the points already reached.
+  while (path_next_ < path_.size() && (path_[path_next_] - pos).norm() < 0.05) ++path_next_;
+  if (state_ == MissionState::kReturnHome && (pos - home_).norm() <= config_.home_radius) {
+    state_ = MissionState::kDone;
+    path_.clear();
+    path_next_ = 0;
+  }
+  if (state_ == MissionState::kExplore && have_goal_ && (pos - goal_).norm() <= config_.arrive_radius) {
+    // Reached: the cluster will be seen and replaced; hold here until the next goal.
+    have_goal_ = false;
+    reached_ = true;
+    reached_pos_ = goal_;
+    reached_at_ = in.now;
+    path_.clear();
+    path_next_ = 0;
+  }
+  ++plan_age_;
+  const bool finished = path_next_ >= path_.size();
+  const bool blocked = !finished && !path_ahead_free(pos);
+  probe.mark(static_cast<int>(LocalPhase::kFollow));
+
+  const bool active = state_ == MissionState::kExplore ? have_goal_ : state_ == MissionState::kReturnHome;
+  if (active && (need_plan_ || map_changed_ || blocked || finished || plan_age_ >= config_.max_plan_age_cycles)) {
+    const bool rth = state_ == MissionState::kReturnHome;
+    const Vec3 target = rth ? home_ : goal_;
+    const LocalPlan& lp = local_.plan(map_, tether_, pos, target, rth, config_.seed ^ (diag_.local_cycles << 20));
+    ++diag_.replans;
+    out_.replanned = true;
+    need_plan_ = false;
+    map_changed_ = false;
+    plan_age_ = 0;
+    if (lp.ok) {
+      adopt(local_.path());
+      out_.chosen = lp.chosen;
+      ++diag_.option_chosen[static_cast<int>(lp.chosen)];
+    } else {
+      ++diag_.plan_failures;
+      if (rth) {
+        retrace_home(pos);
+        reason_ = reason_ == ReturnReason::kNone ? ReturnReason::kNoPath : reason_;
+      } else {
+        // Set the goal aside; the global cycle picks another one.
+        ++diag_.goals_set_aside;
+        global_.set_aside(goal_, config_.aside_cycles);
+        have_goal_ = false;
+        path_.clear();
+        path_next_ = 0;
+      }
+    }
+  }
+  probe.mark(static_cast<int>(LocalPhase::kPlan));
+
+  out_.state = state_;
+  out_.reason = reason_;
+  out_.have_goal = state_ == MissionState::kExplore && have_goal_;
+  out_.goal = state_ == MissionState::kReturnHome ? home_ : goal_;
+  out_.tether_length = tether_.length();
+  out_.tether_max = tether_.max_length();
+  out_.contacts = static_cast<std::uint32_t>(tether_.contact_count());
+  if (state_ == MissionState::kHold || state_ == MissionState::kDone) {
+    out_.setpoints.clear();
+    out_.setpoints.push_back(pos);
+  } else {
+    emit_setpoints(pos);
+  }
+  return out_;
+}
+
+}  // namespace tape::planner

@@ -1,0 +1,176 @@
+#include "tape/planner/local_planner.h"
+
+#include <cmath>
+
+namespace tape::planner {
+
+namespace {
+const char* kBufferNames[] = {"local.option_g", "local.option_hg", "local.option_hgt", "local.option_cpg",
+                              "local.option_cpgt", "local.tau1", "local.tau2", "local.chain",
+                              "local.piece", "local.assembled", "local.rope_scratch", "local.predict"};
+constexpr int kBuffers = 12;
+}  // namespace
+
+const char* to_string(PathOption o) {
+  switch (o) {
+    case PathOption::kG: return "T_G";
+    case PathOption::kHG: return "T_HG";
+    case PathOption::kHGt: return "T^t_HG";
+    case PathOption::kCPG: return "T_CPG";
+    case PathOption::kCPGt: return "T^t_CPG";
+  }
+  return "?";
+}
+
+void LocalPlanner::plan(rt::MemoryPlan& plan, const LocalLimits& l) {
+  RrtRope::plan(plan, l.rrt);
+  for (int k = 0; k < kBuffers; ++k) plan.add<Vec3>(kBufferNames[k], l.max_path_points);
+  TetherModel::plan(plan, l.tether);  // predictions
+  TetherModel::plan(plan, l.tether);  // tether shortcut
+}
+
+bool LocalPlanner::init(rt::Carver& c, const LocalLimits& l) {
+  limits_ = l;
+  if (!rrt_.init(c, l.rrt)) return false;
+  Path* buffers[kBuffers] = {&paths_[0], &paths_[1], &paths_[2], &paths_[3], &paths_[4], &tau1_,
+                             &tau2_, &chain_, &piece_, &assembled_, &rope_scratch_, &predict_path_};
+  for (int k = 0; k < kBuffers; ++k) {
+    Vec3* mem = c.take<Vec3>(kBufferNames[k], l.max_path_points);
+    if (!mem) return false;
+    buffers[k]->init(mem, l.max_path_points);
+  }
+  // The scratch models fly whole paths: no sliding per sub-step (settled once at the end) and
+  // longer sub-steps; the sweeps between them are still checked whole.
+  TetherConfig fast;
+  fast.slide = false;
+  fast.step_fraction = 2.0;
+  return scratch_.init(c, l.tether, fast) && shortcut_model_.init(c, l.tether, fast) && c.ok();
+}
+
+bool LocalPlanner::rope_query(const PlannerMap& map, const Vec3& a, const Vec3& b, std::uint64_t seed,
+                              std::uint64_t stream, Path& out) {
+  ++result_.rrt_queries;
+  rt::Rng rng(seed, stream);
+  const RrtResult r = rrt_.plan_path(map.xi(), a, b, rng, out, config_.rrt);
+  if (!r.ok()) ++result_.rrt_failures;
+  return r.ok();
+}
+
+// Appends src to dst, dropping src's first point when it repeats dst's last (the assembly point
+// is kept only as a path vertex; the shortcuts that follow are free to cut it).
+bool LocalPlanner::append(Path& dst, std::span<const Vec3> src) {
+  std::size_t from = 0;
+  if (!dst.empty() && !src.empty() && (dst.back() - src[0]).norm() < 1e-9) from = 1;
+  for (std::size_t i = from; i < src.size(); ++i)
+    if (!dst.push_back(src[i])) return false;
+  return true;
+}
+
+bool LocalPlanner::snap(const PlannerMap& map, const Vec3& p, Vec3* out) const {
+  if (map.in_xi_at(p)) {
+    *out = p;
+    return true;
+  }
+  return map.nearest_xi(p, config_.snap_radius, false, out);
+}
+
+void LocalPlanner::score(const PlannerMap& map, const TetherModel& tether, PathOption o) {
+  OptionScore& s = result_.options[static_cast<int>(o)];
+  const Path& p = paths_[static_cast<int>(o)];
+  s.ok = p.size() >= 2;
+  if (!s.ok) return;
+  s.cost = path_length(p.span());
+  // The tether flown along the option, from the current state. The option starts at the drone,
+  // so the prediction starts at its second point; coarse steps, swept whole.
+  predict_path_.clear();
+  densify(std::span<const Vec3>(p.data() + 1, p.size() - 1), config_.predict_step_voxels * map.grid().resolution,
+          predict_path_);
+  const TetherPrediction pr = tether.predict(map.obstacles(), predict_path_.span(), scratch_);
+  s.max_length = pr.max_length;
+  s.end_length = pr.end_length;
+  s.end_contacts = pr.end_contacts;
+  s.f = config_.k1 * s.cost + config_.k2 * s.max_length + config_.k3 * s.end_length +
+        config_.k4 * static_cast<double>(s.end_contacts);
+  if (!pr.ok) s.ok = false;
+}
+
+const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& tether, const Vec3& current,
+                                    const Vec3& goal, bool rth, std::uint64_t seed) {
+  result_ = LocalPlan{};
+  for (Path& p : paths_) p.clear();
+  const Vec3& home = tether.home();
+  const auto contacts = tether.contacts();  // CP_1 = home … CP_n
+  const auto stream = [](PathOption o) { return static_cast<std::uint64_t>(o) << 32; };
+
+  // Alg. 3 line 1.
+  OptionScore& g = result_.options[static_cast<int>(PathOption::kG)];
+  g.built = true;
+  rope_query(map, current, goal, seed, stream(PathOption::kG), paths_[0]);
+  const bool one_contact = contacts.size() == 1;
+  if (!config_.options || (one_contact && rth)) {  // lines 2-3 (and the baselines)
+    score(map, tether, PathOption::kG);
+  } else {
+    // Line 4: τ2 = RRT-Rope(home, goal) (trivial when returning home).
+    tau2_.clear();
+    bool tau2_ok = true;
+    if (rth) {
+      tau2_.push_back(home);
+    } else {
+      tau2_ok = rope_query(map, home, goal, seed, stream(PathOption::kHG) + 1, tau2_);
+    }
+    // Lines 5-8: T_HG and T^t_HG through home.
+    if (!rth && tau2_ok) {
+      OptionScore& hg = result_.options[static_cast<int>(PathOption::kHG)];
+      OptionScore& hgt = result_.options[static_cast<int>(PathOption::kHGt)];
+      hg.built = hgt.built = true;
+      if (rope_query(map, current, home, seed, stream(PathOption::kHG), tau1_)) {
+        assembled_.clear();
+        if (append(assembled_, tau1_.span()) && append(assembled_, tau2_.span())) {
+          rope_shortcut(map.xi(), assembled_.span(), paths_[static_cast<int>(PathOption::kHG)], rope_scratch_, config_.rope);
+          tether_shortcut(map.xi(), assembled_.span(), shortcut_model_, paths_[static_cast<int>(PathOption::kHGt)]);
+        }
+      }
+    }
+    // Lines 9-14: T_CPG and T^t_CPG back through the contact points, CP_n first.
+    if (contacts.size() > 1) {
+      OptionScore& cpg = result_.options[static_cast<int>(PathOption::kCPG)];
+      OptionScore& cpgt = result_.options[static_cast<int>(PathOption::kCPGt)];
+      cpg.built = cpgt.built = true;
+      chain_.clear();
+      chain_.push_back(current);
+      bool ok = true;
+      Vec3 from = current;
+      for (std::size_t i = contacts.size(); i-- > 0 && ok;) {
+        Vec3 to;
+        if (i == 0) {
+          to = home;
+        } else if (!snap(map, contacts[i].p, &to)) {
+          ++result_.snap_failures;
+          continue;  // a contact with no Ξ^E stand-in nearby: go on to the next one
+        }
+        ok = rope_query(map, from, to, seed, stream(PathOption::kCPG) + i, piece_) && append(chain_, piece_.span());
+        from = to;
+      }
+      if (ok && append(chain_, tau2_.span())) {
+        rope_shortcut(map.xi(), chain_.span(), paths_[static_cast<int>(PathOption::kCPG)], rope_scratch_, config_.rope);
+        tether_shortcut(map.xi(), chain_.span(), shortcut_model_, paths_[static_cast<int>(PathOption::kCPGt)]);
+      }
+    }
+    for (int o = 0; o < kPathOptions; ++o)
+      if (result_.options[o].built) score(map, tether, static_cast<PathOption>(o));
+  }
+
+  // Line 16: the option with the least f (ties: the earlier option, T_G first).
+  double best = INFINITY;
+  for (int o = 0; o < kPathOptions; ++o) {
+    const OptionScore& s = result_.options[o];
+    if (s.built && s.ok && s.f < best) {
+      best = s.f;
+      result_.chosen = static_cast<PathOption>(o);
+      result_.ok = true;
+    }
+  }
+  return result_;
+}
+
+}  // namespace tape::planner

@@ -1,0 +1,88 @@
+// The tether model on the planner map (voxel obstacles), not only on exact boxes: wrapping a
+// pillar and unwrapping it by flying back must bring the tether back to the straight line.
+#include <gtest/gtest.h>
+
+#include "map_fixture.h"
+#include "tape/planner/tether.h"
+
+using namespace tape;
+using namespace tape::planner;
+using tape::test::MapFixture;
+
+namespace {
+
+struct Hall : MapFixture {
+  // 20 × 12 × 4 m of known free space with a square pillar (floor to ceiling) at x 9–11, y 5–7.
+  Hall() : MapFixture(tape::test::box_limits(20, 12, 4, 0.25, 0.5)) {
+    fill(Vec3(0, 0, 0), Vec3(20, 12, 4), Occupancy::kOccupied);
+    fill(Vec3(0.3, 0.3, 0.3), Vec3(19.7, 11.7, 3.7), Occupancy::kFree);
+    fill(Vec3(9, 5, 0), Vec3(11, 7, 4), Occupancy::kOccupied);
+  }
+};
+
+struct Model {
+  rt::MemoryPlan plan;
+  rt::MemoryBlock block;
+  TetherModel t;
+  Model() {
+    TetherModel::plan(plan, {});
+    block = rt::MemoryBlock::allocate(plan.total_bytes());
+    rt::Carver c(plan, block);
+    EXPECT_TRUE(t.init(c, {}));
+  }
+};
+
+void fly(TetherModel& t, const CollisionSpace& s, const Vec3& a, const Vec3& b, double step = 0.1) {
+  const int n = static_cast<int>(std::ceil((b - a).norm() / step));
+  for (int k = 1; k <= n; ++k) t.update(s, a + (b - a) * (static_cast<double>(k) / n));
+}
+
+}  // namespace
+
+TEST(TetherOnMap, WrapAPillarThenRetraceToStraight) {
+  Hall h;
+  Model m;
+  const Vec3 home(2, 6, 2);
+  m.t.reset(home);
+  const auto& obs = h.map.obstacles();
+  // Out below the pillar, round its far side, back above it: the tether wraps two corners.
+  const Vec3 a(10, 3, 2), b(15, 6, 2), c(10, 9, 2);
+  fly(m.t, obs, home, a);
+  fly(m.t, obs, a, b);
+  fly(m.t, obs, b, c);
+  const double wrapped = m.t.length();
+  EXPECT_GT(m.t.contact_count(), 2u);
+  // The taut length round the pillar's corners (11, 5) and (11, 7) from home to c.
+  const Vec3 k1(11, 5, 2), k2(11, 7, 2);
+  const double expect = (k1 - home).norm() + (k2 - k1).norm() + (c - k2).norm();
+  EXPECT_NEAR(wrapped, expect, 0.3);
+  // Retrace: back the same way. The tether must come off the pillar again.
+  fly(m.t, obs, c, b);
+  fly(m.t, obs, b, a);
+  fly(m.t, obs, a, home + Vec3(1, 0, 0));
+  EXPECT_EQ(m.t.contact_count(), 1u);
+  EXPECT_NEAR(m.t.length(), 1.0, 0.05);
+}
+
+TEST(TetherOnMap, PredictAlongTheWayBackUnwinds) {
+  Hall h;
+  Model m, scratch;
+  const Vec3 home(2, 6, 2);
+  m.t.reset(home);
+  const auto& obs = h.map.obstacles();
+  const Vec3 a(10, 3, 2), b(15, 6, 2), c(10, 9, 2);
+  fly(m.t, obs, home, a);
+  fly(m.t, obs, a, b);
+  fly(m.t, obs, b, c);
+  // A path back the way it came (coarse points: predict must sweep between them).
+  const Vec3 back[] = {b, a, home + Vec3(1, 0, 0)};
+  const TetherPrediction p = m.t.predict(obs, back, scratch.t);
+  ASSERT_TRUE(p.ok);
+  EXPECT_EQ(p.end_contacts, 1u);
+  EXPECT_NEAR(p.end_length, 1.0, 0.05);
+  // Straight home from c, above the pillar: the tether stays wrapped.
+  const Vec3 direct[] = {home + Vec3(1, 0, 0)};
+  const TetherPrediction q = m.t.predict(obs, direct, scratch.t);
+  EXPECT_GT(q.end_contacts, 1u);
+  EXPECT_GT(q.end_length, 5.0);
+}
