@@ -91,7 +91,7 @@ const DeviceHealth& CanNode::step(rt::Nanos now, double model_tether_length) {
 
   const rt::Nanos deadline = now + cfg_.tx_deadline;
   ActuatorArrayCommand cmd;
-  if (spool_.command(now, h.spool_hold, cmd)) {
+  if (spool_.command(now, h.spool_hold || hold_, cmd)) {
     std::uint8_t buf[ActuatorArrayCommand::kMax * 4];
     std::size_t len = 0;
     if (encode(cmd, buf, sizeof buf, len))

@@ -57,6 +57,10 @@ class CanNode {
 
   const DeviceHealth& health() const { return health_.health(); }
   void acknowledge_return_home() { health_.acknowledge(); }
+  // Hold the spool whatever the health says (tape-fc's shutdown: the tether must not run free
+  // while nobody follows the drone); false gives the decision back to the health supervisor.
+  void set_hold(bool hold) { hold_ = hold; }
+  bool hold() const { return hold_; }
   const SpoolState& spool() const { return spool_.state(); }
   const EscBank& escs() const { return escs_; }
   const dronecan::NodeMonitor& nodes() const { return nodes_; }
@@ -82,6 +86,7 @@ class CanNode {
   rt::Nanos start_ = -1;
   rt::Nanos next_status_ = 0;
   rt::Nanos last_expire_ = 0;
+  bool hold_ = false;
 };
 
 }  // namespace tape::fi
