@@ -19,6 +19,7 @@
 #include "sim/mission.h"
 #include "sim/sim_output.h"
 #include "sim/true_tether.h"
+#include "tape/fi/fc/config.h"
 
 namespace tape::hil {
 
@@ -32,6 +33,9 @@ struct SimOptions {
   std::string json;
   std::string out;
   bool progress = true;
+  std::string write_fc_config;
+  std::string fc_can = "none";
+  std::string fc_histograms = "tape-fc-histograms.json";
 };
 
 bool parse_vec3(const std::string& s, Vec3* out) {
@@ -68,6 +72,60 @@ void print_progress(const std::string& label, double explored, double t, const c
   std::fflush(stderr);
 }
 
+// tape-fc's configuration for this mission: the planner's numbers from the mission as built here,
+// so a lock-step run plans from exactly what the in-process one would (the Hello checks it too).
+int write_fc_config(SimOptions& o) {
+  MissionConfig c = o.mission;
+  if (c.fc.empty()) {
+    std::fprintf(stderr, "tape: error: sim: --write-fc-config needs --fc ADDRESS (where tape-fc will listen)\n");
+    return 2;
+  }
+  const std::string address = c.fc;
+  c.fc.clear();
+  c.pace = 0;
+  std::string err;
+  auto mission = Mission::create(c, &err);
+  if (!mission) {
+    std::fprintf(stderr, "tape: error: sim: %s\n", err.c_str());
+    return 2;
+  }
+  const planner::Explorer& e = mission->explorer();
+  fi::fc::FcConfig f;
+  f.link_address = address;
+  f.link_mode = fi::fc::LinkMode::kLockstep;
+  if (o.fc_can == "none") {
+    f.can_backend = fi::fc::CanBackend::kNone;
+  } else {
+    f.can_backend = fi::fc::CanBackend::kSocketCan;
+    f.can_interface = o.fc_can;
+  }
+  f.volume = e.map().limits().volume;
+  f.resolution = e.map().limits().resolution;
+  f.robot_radius = e.map().limits().robot_radius;
+  f.home = e.home();
+  f.planner = e.config().kind;
+  f.k[0] = e.config().k1;
+  f.k[1] = e.config().k2;
+  f.k[2] = e.config().k3;
+  f.k[3] = e.config().k4;
+  f.l_max = e.config().l_max;
+  f.seed = e.config().seed;
+  f.histograms = o.fc_histograms;
+  const std::string bad = fi::fc::check_config(f);
+  if (!bad.empty()) {
+    std::fprintf(stderr, "tape: error: sim: --write-fc-config: %s\n", bad.c_str());
+    return 2;
+  }
+  err = write_file_atomic(o.write_fc_config, fi::fc::format_config(f));
+  if (!err.empty()) {
+    std::fprintf(stderr, "tape: error: sim: --write-fc-config: %s\n", err.c_str());
+    return 1;
+  }
+  std::printf("tape-fc configuration for %s seed %llu in %s\n", c.world.c_str(),
+              static_cast<unsigned long long>(c.seed), o.write_fc_config.c_str());
+  return 0;
+}
+
 int run(SimOptions& o) {
   MissionConfig& c = o.mission;
   if (!planner::parse_planner_kind(o.planner.c_str(), &c.planner)) {
@@ -87,6 +145,7 @@ int run(SimOptions& o) {
     std::fprintf(stderr, "tape: error: sim: --k: '%s' is not K1,K2,K3,K4\n", o.k.c_str());
     return 2;
   }
+  if (!o.write_fc_config.empty()) return write_fc_config(o);
   std::string err;
   auto mission = Mission::create(c, &err);
   if (!mission) {
@@ -129,6 +188,10 @@ int run(SimOptions& o) {
       }
     }
   }
+  if (!r.fc_error.empty()) {
+    std::fprintf(stderr, "tape: error: sim: %s\n", r.fc_error.c_str());
+    return 1;
+  }
   return 0;
 }
 
@@ -154,6 +217,14 @@ void register_sim(CLI::App& app, int& rc) {
   s->add_option("--max-time", m.max_time, "mission time limit, s")->capture_default_str();
   s->add_flag("--can", m.can, "fly with the spool and ESCs as DroneCAN emulators on the simulated bus");
   s->add_option("--can-faults", m.can_faults, "CAN faults, e.g. loss=0.3,busoff_at=20,busoff_for=2 (implies --can)");
+  s->add_option("--fc", m.fc, "run the planner in tape-fc at ADDRESS (udp:HOST:PORT or unix:PATH), lock-step");
+  s->add_option("--fc-timeout", m.fc_timeout, "seconds to wait for each of tape-fc's answers")->capture_default_str();
+  s->add_option("--pace", m.pace, "with --fc: at most this many mission seconds per wall second (0: no limit)");
+  s->add_option("--write-fc-config", o->write_fc_config,
+                "write tape-fc's configuration for this mission (with --fc ADDRESS) to FILE and exit");
+  s->add_option("--fc-can", o->fc_can, "with --write-fc-config: tape-fc's CAN interface, or none")->capture_default_str();
+  s->add_option("--fc-histograms", o->fc_histograms, "with --write-fc-config: tape-fc's histogram file")
+      ->capture_default_str();
   s->add_option("--json", o->json, "write the summary as JSON to FILE, or - for the last line of stdout");
   s->add_option("--out", o->out, "write pictures (PNG, SVG), trajectory and tether CSV and the map (.bt) to DIR");
   s->add_flag("!--no-progress", o->progress, "no progress bar");

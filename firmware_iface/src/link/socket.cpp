@@ -167,6 +167,16 @@ bool LinkSocket::open_client(const LinkAddress& a, char* err, std::size_t err_le
     close();
     return false;
   }
+  // Connected: only the server's datagrams arrive, and poll(POLLOUT) sees a Unix server's queue.
+  if (::connect(fd_, reinterpret_cast<const sockaddr*>(server_.bytes), server_.len) != 0) {
+    if (a.transport == Transport::kUdp)
+      fail(err, err_len, "link: udp:%s:%u: cannot connect (%s)", a.host, static_cast<unsigned>(a.port), std::strerror(errno));
+    else
+      fail(err, err_len, "link: unix:%s: no tape-fc there (%s)", a.path, std::strerror(errno));
+    close();
+    return false;
+  }
+  connected_ = true;
   return true;
 }
 
@@ -174,6 +184,7 @@ void LinkSocket::close() {
   if (fd_ >= 0) ::close(fd_);
   if (unlink_on_close_) ::unlink(addr_.path);
   unlink_on_close_ = false;
+  connected_ = false;
   fd_ = -1;
 }
 
@@ -195,6 +206,7 @@ bool LinkSocket::receive(std::uint8_t* buf, std::size_t cap, std::size_t* len, P
 
 bool LinkSocket::send(const std::uint8_t* buf, std::size_t len, const PeerAddr& to) {
   if (fd_ < 0 || to.empty()) return false;
+  if (connected_ && to == server_) return ::send(fd_, buf, len, MSG_DONTWAIT | MSG_NOSIGNAL) == static_cast<ssize_t>(len);
   const ssize_t n = ::sendto(fd_, buf, len, MSG_DONTWAIT | MSG_NOSIGNAL, reinterpret_cast<const sockaddr*>(to.bytes),
                              static_cast<socklen_t>(to.len));
   return n == static_cast<ssize_t>(len);
@@ -208,6 +220,16 @@ bool LinkSocket::wait_readable(int timeout_ms) const {
     rc = ::poll(&p, 1, timeout_ms);
   } while (rc < 0 && errno == EINTR);
   return rc > 0 && (p.revents & POLLIN);
+}
+
+bool LinkSocket::wait_writable(int timeout_ms) const {
+  if (fd_ < 0) return false;
+  pollfd p{fd_, POLLOUT, 0};
+  int rc;
+  do {
+    rc = ::poll(&p, 1, timeout_ms);
+  } while (rc < 0 && errno == EINTR);
+  return rc > 0 && (p.revents & POLLOUT);
 }
 
 }  // namespace tape::fi::link

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "sim/mapper.h"
+#include "sim/planner_endpoint.h"
 #include "sim/true_tether.h"
 #include "tape/fi/octomap_ingest.h"
 #include "tape/hil/can_rig.h"
@@ -66,7 +67,7 @@ std::string check_config(const MissionConfig& c) {
   if (!finite_pos(c.max_time)) return "--max-time must be > 0 s";
   const std::string lidar = Lidar::check(c.lidar);
   if (!lidar.empty()) return lidar;
-  return {};
+  return check_endpoint_config(c);
 }
 
 Mission::~Mission() = default;
@@ -112,6 +113,7 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   ec.l_max = c.l_max > 0 ? c.l_max : w.l_max();
   ec.seed = c.seed;
   m->explorer_->start(w.home(), ec);
+  if (!(m->planner_ = make_endpoint(c, lim, ec, w.home(), *m->explorer_, error))) return nullptr;
 
   m->mapper_ = std::make_unique<Mapper>(w, c.lidar);
   m->ingest_ = std::make_unique<fi::OctomapIngest>(m->explorer_->map().grid());
@@ -172,7 +174,7 @@ void Mission::global_task(void* self, const rt::Tick& t) {
   rt::PhaseRecorder& rec = m->recorders_[0];
   rt::AllocGuard guard;
   rec.begin();
-  m->last_global_ = m->explorer_->global_cycle(in, rec.probe());
+  m->last_global_ = m->planner_->global_cycle(in, rec.probe());
   m->result_.heap_allocations_after_init += guard.allocations();
   if (m->snapshot_) m->snapshot_->maybe_capture(*m, rt::to_seconds(t.release));
 }
@@ -221,11 +223,11 @@ void Mission::local_task(void* self, const rt::Tick& t) {
   {
     rt::AllocGuard guard;
     rec.begin();
-    m->explorer_->local_cycle(in, rec.probe());
+    m->planner_->local_cycle(in, rec.probe());
     allocs = guard.allocations();
   }
   m->result_.heap_allocations_after_init += allocs;
-  const planner::PlannerOutput& out = m->explorer_->output();
+  const planner::PlannerOutput& out = m->planner_->output();
   if (out.replanned && std::getenv("TAPE_DEBUG_LOCAL")) {
     const planner::LocalPlan& lp = m->explorer_->local().result();
     std::fprintf(stderr, "t=%.1f %s L=%.1f cp=%u chosen=%s q=%u fail=%u snapfail=%u |", rt::to_seconds(t.release),
@@ -288,11 +290,11 @@ const MissionResult& Mission::run(const ProgressFn& progress, SnapshotRecorder* 
   const double cpu0 = cpu_seconds();
   const rt::Nanos end = rt::from_seconds(config_.max_time);
   rt::Nanos next_report = 0;
-  while (!done_ && runner_.now() < end) {
+  while (!done_ && runner_.now() < end && planner_->ok()) {
     runner_.step();
     if (progress && runner_.now() >= next_report) {
       progress(mapper_->explored_fraction(), rt::to_seconds(runner_.now()),
-               planner::to_string(explorer_->output().state));
+               planner::to_string(planner_->output().state));
       next_report = runner_.now() + 2 * rt::kSecond;
     }
   }
@@ -311,7 +313,7 @@ const MissionResult& Mission::run(const ProgressFn& progress, SnapshotRecorder* 
 
 void Mission::finish() {
   MissionResult& r = result_;
-  const planner::PlannerOutput& out = explorer_->output();
+  const planner::PlannerOutput& out = planner_->output();
   r.world = world_->name();
   r.planner = planner::to_string(config_.planner);
   r.seed = config_.seed;
@@ -322,14 +324,15 @@ void Mission::finish() {
   true_tether_->settle(20000);  // the final length, fully relaxed
   r.max_tether_m = true_tether_->max_length();
   r.final_tether_m = true_tether_->length();
-  r.model_max_tether_m = explorer_->tether().max_length();
-  r.model_final_tether_m = explorer_->tether().length();
+  r.model_max_tether_m = planner_->tether_max_length();
+  r.model_final_tether_m = planner_->tether_length();
   r.explored_fraction = explored_fraction(*world_, explorer_->map());
-  r.contact_points_max = explorer_->diagnostics().contacts_max;
+  r.contact_points_max = planner_->diagnostics().contacts_max;
   r.completed = r.returned_home && out.reason == planner::ReturnReason::kExplored;
   r.global = figures(runner_.stats(1));
   r.local = figures(runner_.stats(2));
-  r.diagnostics = explorer_->diagnostics();
+  r.diagnostics = planner_->diagnostics();
+  planner_->finish(r);
   if (can_) {
     r.can = true;
     const fi::DeviceHealth& h = can_->state().health;

@@ -39,6 +39,7 @@ namespace tape::hil {
 
 class CanRig;
 class Mapper;
+class PlannerEndpoint;
 class TrueTether;
 
 struct MissionConfig {
@@ -56,6 +57,10 @@ struct MissionConfig {
   double max_time = 3600.0;    // s of mission time before the run is called off
   bool can = false;
   std::string can_faults;      // CanRig fault string ("loss=0.3,…"), implies can
+  // tape-fc (sim/planner_endpoint.h): the planner runs there, over the vehicle link, lock-step.
+  std::string fc;              // its address (udp:HOST:PORT, unix:PATH); empty: in process
+  double fc_timeout = 2.0;     // s to wait for each answer (tried 5 times)
+  double pace = 0.0;           // at most this many mission seconds per wall second (0: no limit)
 };
 
 // Checks a configuration without building anything: an empty string if it is sound, else one
@@ -88,6 +93,9 @@ struct MissionResult {
   bool can = false;
   std::uint32_t can_holds = 0, can_return_homes = 0;
   std::string can_reasons;
+  // tape-fc (with fc)
+  std::string fc, fc_software, fc_error;
+  std::uint64_t fc_steps = 0, fc_retries = 0, fc_need_changes = 0, fc_changes_sent = 0, fc_device_requests = 0;
 };
 
 // Progress: fraction explored, mission time, state.
@@ -162,6 +170,7 @@ class Mission {
   rt::MemoryPlan plan_;
   rt::MemoryBlock block_;
   std::unique_ptr<planner::Explorer> explorer_;
+  std::unique_ptr<PlannerEndpoint> planner_;  // the explorer, or tape-fc (then explorer_ mirrors its map)
   std::unique_ptr<TrueTether> true_tether_;
   std::unique_ptr<CanRig> can_;
   rt::LockstepRunner runner_;

@@ -71,6 +71,10 @@ nlohmann::json to_json(const MissionResult& r) {
   j["goals_not_cleared"] = d.goals_not_cleared;
   if (r.can)
     j["can"] = {{"holds", r.can_holds}, {"return_homes", r.can_return_homes}, {"reasons", r.can_reasons}};
+  if (!r.fc.empty())
+    j["fc"] = {{"address", r.fc},           {"software", r.fc_software},         {"steps", r.fc_steps},
+               {"retries", r.fc_retries},   {"need_changes", r.fc_need_changes}, {"changes_sent", r.fc_changes_sent},
+               {"device_requests", r.fc_device_requests}, {"error", r.fc_error}};
   return j;
 }
 
@@ -100,6 +104,11 @@ void print_summary(std::FILE* out, const MissionResult& r) {
   if (r.can)
     std::fprintf(out, "%-26s %u holds, %u return homes%s%s\n", "CAN devices", r.can_holds, r.can_return_homes,
                  r.can_reasons.empty() ? "" : ": ", r.can_reasons.c_str());
+  if (!r.fc.empty())
+    std::fprintf(out, "%-26s %s at %s: %llu lock-step steps, %llu retries, %llu change resends%s%s\n", "planner in",
+                 r.fc_software.c_str(), r.fc.c_str(), static_cast<unsigned long long>(r.fc_steps),
+                 static_cast<unsigned long long>(r.fc_retries), static_cast<unsigned long long>(r.fc_need_changes),
+                 r.fc_error.empty() ? "" : "; FAILED: ", r.fc_error.c_str());
   std::fprintf(out, "%-26s %.2f s\n", "CPU time", r.cpu_s);
 }
 

@@ -52,6 +52,17 @@ class SpscQueue {
     return true;
   }
 
+  // Consumer side: copies up to `max` elements from `skip` past the front without removing them;
+  // returns how many. For a consumer that forwards what it holds before it takes it (the
+  // simulator's vehicle link). O(copied).
+  std::size_t peek(std::size_t skip, T* out, std::size_t max) {
+    const std::uint64_t h = head_.load(std::memory_order_relaxed);
+    tail_cache_ = tail_.load(std::memory_order_acquire);
+    std::size_t n = 0;
+    for (std::uint64_t i = h + skip; i < tail_cache_ && n < max; ++i) out[n++] = buf_[i & (N - 1)];
+    return n;
+  }
+
   // Either side; exact only when the other side is idle.
   std::size_t size_approx() const {
     return static_cast<std::size_t>(tail_.load(std::memory_order_acquire) -

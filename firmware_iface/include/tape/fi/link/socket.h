@@ -4,7 +4,8 @@
 //  - server (tape-fc): binds the address; a Unix socket file left by an earlier run is replaced
 //    (only if it is a socket), and removed again at close();
 //  - client (`tape sim --fc`): a socket bound to an ephemeral port (UDP) or an autobound abstract
-//    name (Unix), sending to the server's address.
+//    name (Unix), connected to the server's address (a Unix client fails at once when no server
+//    socket exists).
 // Time: one system call per operation. Memory: inline. open_* may fail with one line in `err`.
 #pragma once
 
@@ -47,12 +48,15 @@ class LinkSocket final : public LinkIo {
   bool send(const std::uint8_t* buf, std::size_t len, const PeerAddr& to) override;
   // Waits up to timeout_ms for a datagram; true if one is waiting.
   bool wait_readable(int timeout_ms) const;
+  // Waits up to timeout_ms until a send may succeed (a Unix peer's queue has room).
+  bool wait_writable(int timeout_ms) const;
 
  private:
   bool make(const LinkAddress& a, char* err, std::size_t err_len);
   int fd_ = -1;
   LinkAddress addr_{};
   bool unlink_on_close_ = false;
+  bool connected_ = false;
   PeerAddr server_{};
 };
 
