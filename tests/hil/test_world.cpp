@@ -25,7 +25,7 @@ std::size_t count_if_cells(const World& w, std::uint8_t mask, std::uint8_t value
 
 TEST(World, BuiltinNamesAndDescriptions) {
   const auto names = builtin_world_names();
-  ASSERT_EQ(names.size(), 4u);
+  ASSERT_EQ(names.size(), 5u);
   for (const auto& n : names) EXPECT_FALSE(builtin_world_description(n).empty()) << n;
 }
 

@@ -230,7 +230,7 @@ class WorldBuilder {
 // Mesh worlds need the desk tools (assimp); OctoMap files and built-ins work everywhere.
 bool mesh_worlds_available();
 
-// The built-in worlds: stope-incline, stope-narrow, stope-large, hall-cluttered.
+// The built-in worlds: stope-incline, stope-narrow, stope-large, hall-cluttered, room-small.
 std::vector<std::string> builtin_world_names();
 // One line describing a built-in world.
 std::string builtin_world_description(const std::string& name);

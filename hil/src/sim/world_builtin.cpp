@@ -323,6 +323,23 @@ std::unique_ptr<World> hall_cluttered(const WorldOptions& o, std::string* error)
   return finish(b, l, o, error);
 }
 
+// A small room behind a short tunnel, with one pillar to wrap the tether around: the HIL rig's
+// world (a mission of about a minute, cheap enough to simulate inside an emulated guest).
+std::unique_ptr<World> room_small(const WorldOptions& o, std::string* error) {
+  rt::Rng rng(o.seed, 5);
+  Layout l = tunnel_layout({Vec3(-10, -7, -2), Vec3(18, 7, 6)}, {Vec3(-6, -5, -1), Vec3(16, 5, 5)}, 3.0);
+  WorldBuilder b("room-small", l.grid, o);
+  if (!b.ok()) {
+    *error = b.error();
+    return nullptr;
+  }
+  b.carve(tunnel(-10, 5, 1.5, 3.0, 0.1));
+  b.carve(Shape::box({Vec3(4, -4, 0), Vec3(14, 4, 3.5)}));
+  const Vec3 p(rng.uniform(8, 10), rng.uniform(-1.5, 1.5), 0);
+  b.fill(Shape::capsule(p - Vec3(0, 0, 1), p + Vec3(0, 0, 5), rng.uniform(0.6, 0.9), 0.0));
+  return finish(b, l, o, error);
+}
+
 struct Builtin {
   const char* name;
   const char* what;
@@ -336,6 +353,8 @@ const Builtin kBuiltins[] = {
     {"stope-large", "Env. 3: a much larger stope (V >= 100 x 60 x 40 m) with pillars and pockets in the walls",
      stope_large},
     {"hall-cluttered", "Env. 4: an indoor hall with racks, pipes and columns (high entanglement risk)", hall_cluttered},
+    {"room-small", "a 10 x 8 x 3.5 m room with a pillar behind a short tunnel (the HIL rig's one-minute mission)",
+     room_small},
 };
 
 }  // namespace
