@@ -104,3 +104,6 @@ set_tests_properties(test_hil_draw PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppress
 tape_test(test_hil_world_large SOURCES test_world_large.cpp LIBS tape::hil LABELS slow)
 add_test(NAME tape_world_info COMMAND tape world info stope-narrow --compare-octomap --json -)
 set_tests_properties(tape_world_info PROPERTIES LABELS "slow" TIMEOUT 300)
+# tape-fc's loop in-process (issue 7): lock-step and free-running missions with the emulated
+# devices and an in-memory link, under the allocation guard.
+tape_test(test_hil_fc_core SOURCES test_fc_core.cpp LIBS tape::hil)

@@ -641,20 +641,20 @@ void FlightCore::on_bye(const link::Header& h, const link::PeerAddr& from) {
 
 // --- Telemetry ---------------------------------------------------------------------------------
 
-void FlightCore::status_line(const Snapshot& s, rt::Nanos now) {
+void FlightCore::status_line(const Snapshot& s) {
   std::uint64_t rss = 0, hwm = 0;
   memory_kb(&rss, &hwm);
   const rt::TaskStats& g = s.rows[kRowGlobal];
   const rt::TaskStats& l = s.rows[kRowLocal];
   std::snprintf(last_log_, sizeof last_log_,
                 "status t=%.0f s: %s, tether %.1f m (%u contacts); local %llu p99 %.2f ms, global %llu p99 %.2f ms; "
-                "link %llu rx, %llu dropped; can %s, %u nodes, spool %.1f m; VmRSS %llu kB",
-                rt::to_seconds(now - started_), planner::to_string(static_cast<planner::MissionState>(s.planner.state)),
+                "link %llu rx, %llu dropped; devices %s, %u nodes, spool %.1f m; VmRSS %llu kB",
+                rt::to_seconds(rt::monotonic_now() - started_), planner::to_string(static_cast<planner::MissionState>(s.planner.state)),
                 s.planner.tether_length, static_cast<unsigned>(s.planner.contacts),
                 static_cast<unsigned long long>(l.cycles()), static_cast<double>(l.runtime().percentile(0.99)) / 1e6,
                 static_cast<unsigned long long>(g.cycles()), static_cast<double>(g.runtime().percentile(0.99)) / 1e6,
                 static_cast<unsigned long long>(s.link.rx), static_cast<unsigned long long>(s.link.dropped()),
-                can_ ? to_string(static_cast<SafeAction>(s.can.action)) : "none",
+                can_ ? to_string(static_cast<SafeAction>(s.can.action)) : "absent",
                 static_cast<unsigned>(s.can.nodes_online), s.can.paid_out, static_cast<unsigned long long>(rss));
   log("%s", last_log_);
   ++status_lines_;
@@ -686,7 +686,7 @@ void FlightCore::telemetry_row(const rt::Tick& t) {
   for (std::size_t i = 0; i < kThreads; ++i)
     if (done_[i].load(std::memory_order_acquire) < req) return;  // not everyone has copied yet
   in_flight_ = false;
-  if (pending_status_) status_line(*snap_, t.now);
+  if (pending_status_) status_line(*snap_);
   pending_status_ = false;
   bool written = false;
   if (pending_file_) {

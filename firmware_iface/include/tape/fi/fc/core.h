@@ -167,7 +167,7 @@ class FlightCore {
   void fill_output(link::Output& o, link::Step cycle, std::uint32_t step_seq, rt::Nanos now);
   std::uint64_t changes_consumed() const { return pushed_.load(std::memory_order_relaxed) - queue_->size_approx(); }
   void start_mission();
-  void status_line(const Snapshot& s, rt::Nanos now);
+  void status_line(const Snapshot& s);
 
   FcConfig config_;
   planner::ExplorerLimits limits_{};
