@@ -107,3 +107,42 @@ set_tests_properties(tape_world_info PROPERTIES LABELS "slow" TIMEOUT 300)
 # tape-fc's loop in-process (issue 7): lock-step and free-running missions with the emulated
 # devices and an in-memory link, under the allocation guard.
 tape_test(test_hil_fc_core SOURCES test_fc_core.cpp LIBS tape::hil)
+
+# tape-fc end to end (issue 7). The simulator drives it over the lock-step vehicle link: the same
+# mission as in process, field by field; SIGTERM stops it cleanly; its memory does not grow.
+list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emu_words)
+add_test(NAME sim_fc_equivalence
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sim_fc_check.sh $<TARGET_FILE:tape> $<TARGET_FILE:tape-fc>
+                 ${CMAKE_CURRENT_BINARY_DIR}/sim_fc ${CMAKE_COMMAND})
+set_tests_properties(sim_fc_equivalence PROPERTIES LABELS "unit" TIMEOUT 300 ENVIRONMENT "EMULATOR=${emu_words}")
+# Its command line and configuration errors: one line naming the file and field, non-zero exit.
+set(fc_cmd "$<TARGET_FILE:tape-fc>")
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  set(fc_cmd "${emu}|$<TARGET_FILE:tape-fc>")
+endif()
+set(fc_files ${PROJECT_SOURCE_DIR}/tests/firmware_iface/fc)
+tape_cli(cli_fc_no_config "-DCMD=${fc_cmd}" -DRC=nonzero
+         "-DERR_REGEX=^tape-fc: error: --config FILE is required \\(tape-fc --help\\)" -DERR_LINES=1)
+tape_cli(cli_fc_missing_config "-DCMD=${fc_cmd}|--config|/nonexistent/fc.toml" -DRC=nonzero
+         "-DERR_REGEX=^tape-fc: error: /nonexistent/fc.toml: cannot open \\(No such file or directory\\)" -DERR_LINES=1)
+tape_cli(cli_fc_bad_field "-DCMD=${fc_cmd}|--config|${fc_files}/bad_resolution.toml" -DRC=nonzero
+         "-DERR_REGEX=^tape-fc: error: [^\n]*/bad_resolution.toml: map.resolution: must be in \\[0.02, 2\\] m \\(got 5\\)" -DERR_LINES=1)
+tape_cli(cli_fc_syntax "-DCMD=${fc_cmd}|--config|${fc_files}/syntax.toml" -DRC=nonzero
+         "-DERR_REGEX=^tape-fc: error: [^\n]*/syntax.toml:[23]:[0-9]+: toml: " -DERR_LINES=1)
+tape_cli(cli_fc_check_default "-DCMD=${fc_cmd}|--config|${PROJECT_SOURCE_DIR}/firmware_iface/deploy/fc.toml|--check"
+         -DRC=0 "-DOUT_REGEX=fc.toml: ok \\(link udp:127.0.0.1:14650 free, can can0, planner memory [0-9.]+ MiB\\)")
+tape_cli(cli_fc_no_socketcan "-DCMD=${fc_cmd}|--config|${fc_files}/vcan0.toml" -DRC=nonzero
+         "-DERR_REGEX=^tape-fc: error: can: vcan0: (this kernel has no SocketCAN support|no such CAN interface)" -DERR_LINES=1)
+tape_cli(cli_fc_bad_bind "-DCMD=${fc_cmd}|--config|${fc_files}/bad_bind.toml" -DRC=nonzero
+         "-DERR_REGEX=^tape-fc: error: link: unix:/nonexistent-dir/tape-fc.sock: cannot bind \\(No such file or directory\\)" -DERR_LINES=1)
+tape_cli(cli_sim_fc_nobody "-DCMD=${tape_cmd}|sim|--world|room-small|--fc|unix:/nonexistent-dir/fc.sock" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: sim: --fc: link: unix:/nonexistent-dir/fc.sock: no tape-fc there" -DERR_LINES=1)
+tape_cli(cli_sim_fc_bad_address "-DCMD=${tape_cmd}|sim|--world|room-small|--fc|tcp:1.2.3.4:5" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: sim: --fc: 'tcp:1.2.3.4:5': expected udp:HOST:PORT or unix:PATH" -DERR_LINES=1)
+tape_cli(cli_sim_fc_with_can "-DCMD=${tape_cmd}|sim|--world|room-small|--fc|udp:127.0.0.1:9|--can" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: sim: --fc: the spool and ESCs are tape-fc's" -DERR_LINES=1)
+tape_cli(cli_sim_pace_without_fc "-DCMD=${tape_cmd}|sim|--world|room-small|--pace|1" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: sim: --pace needs --fc" -DERR_LINES=1)
+# No tape-fc answering on UDP: the sim gives up after its tries, with one line.
+tape_cli(cli_sim_fc_silent "-DCMD=${tape_cmd}|sim|--world|room-small|--fc|udp:127.0.0.1:9|--fc-timeout|0.05" -DRC=nonzero
+         "-DERR_REGEX=^tape: error: sim: --fc udp:127.0.0.1:9: no answer from tape-fc \\(5 hellos, 50 ms each\\)" -DERR_LINES=1)

@@ -1,0 +1,20 @@
+# cmake -DA=a.json -DB=b.json -DKEYS="k1;k2;…" -P json_fields_equal.cmake
+# Fails unless every key has the same JSON text in both files (numbers as written: bit for bit
+# when both come from the same printer), and lists every key that differs.
+file(READ ${A} a)
+file(READ ${B} b)
+set(diff "")
+foreach(k ${KEYS})
+  string(JSON va ERROR_VARIABLE ea GET "${a}" ${k})
+  string(JSON vb ERROR_VARIABLE eb GET "${b}" ${k})
+  if(ea OR eb)
+    string(APPEND diff "  ${k}: missing (${ea}${eb})\n")
+  elseif(NOT va STREQUAL vb)
+    string(APPEND diff "  ${k}: ${va} vs ${vb}\n")
+  endif()
+endforeach()
+if(diff)
+  message(FATAL_ERROR "${A} and ${B} differ:\n${diff}")
+endif()
+list(LENGTH KEYS n)
+message(STATUS "${n} fields equal")

@@ -1,0 +1,54 @@
+#!/bin/sh
+# The same mission twice, the planner in process and in tape-fc over the lock-step vehicle link:
+# the summaries must agree field by field. Also: tape-fc stops cleanly on SIGTERM, writes its
+# histograms, and its resident memory does not grow over the mission.
+#   sim_fc_check.sh TAPE TAPE_FC WORKDIR CMAKE [WORLD SEED]
+# EMULATOR (environment, optional): the command that runs the binaries (qemu in cross builds).
+set -eu
+tape=$1 fc=$2 work=$3 cmake=$4
+world=${5:-room-small}
+seed=${6:-3}
+emu=${EMULATOR:-}
+here=$(cd "$(dirname "$0")" && pwd)
+mkdir -p "$work"
+rm -f "$work"/*.json "$work"/*.log
+sock=/tmp/tape-simfc-$$.sock   # short: a sun_path holds 107 bytes
+pid=
+cleanup() { [ -n "$pid" ] && kill "$pid" 2>/dev/null; rm -f "$sock"; }
+trap cleanup EXIT
+fail() { echo "sim_fc_check: $*" >&2; [ -f "$work/fc.log" ] && sed 's/^/  fc: /' "$work/fc.log" >&2; exit 1; }
+
+$emu "$tape" sim --world "$world" --seed "$seed" --fc "unix:$sock" --write-fc-config "$work/fc.toml" \
+  --fc-histograms "$work/fc-histograms.json" > /dev/null
+$emu "$fc" --config "$work/fc.toml" 2> "$work/fc.log" &
+pid=$!
+i=0
+while [ ! -S "$sock" ]; do
+  i=$((i + 1))
+  [ $i -le 200 ] || fail "tape-fc did not open $sock in 20 s"
+  kill -0 "$pid" 2>/dev/null || fail "tape-fc exited at start"
+  sleep 0.1
+done
+$emu "$tape" sim --world "$world" --seed "$seed" --fc "unix:$sock" --no-progress --json "$work/fc.json" \
+  > "$work/sim-fc.log" 2>&1 || { cat "$work/sim-fc.log" >&2; fail "tape sim --fc failed"; }
+kill -TERM "$pid"
+rc=0
+wait "$pid" || rc=$?
+pid=
+[ "$rc" -eq 0 ] || fail "tape-fc exited with $rc after SIGTERM"
+grep -q "stopped: mission done (explored)" "$work/fc.log" || fail "tape-fc did not log a completed mission at exit"
+[ -s "$work/fc-histograms.json" ] || fail "no histogram file"
+grep -q '"name":"local","thread":"planner"' "$work/fc-histograms.json" || fail "no local-cycle histogram"
+
+$emu "$tape" sim --world "$world" --seed "$seed" --no-progress --json "$work/inproc.json" > "$work/sim.log" 2>&1 \
+  || { cat "$work/sim.log" >&2; fail "tape sim (in process) failed"; }
+"$cmake" -DA="$work/inproc.json" -DB="$work/fc.json" \
+  "-DKEYS=completed;returned_home;timed_out;end_state;return_reason;distance_m;max_tether_m;final_tether_m;model_max_tether_m;model_final_tether_m;explored_fraction;mission_time_s;contact_points_max;options_chosen;replans;plan_failures;retrace_fallbacks;goals_set_aside;goals_not_cleared;scans;heap_allocations_after_init" \
+  -P "$here/json_fields_equal.cmake" || fail "the missions differ"
+
+# Resident memory: the start line and the stop line (kB); a few pages of slack for the kernel's own.
+rss0=$(sed -n 's/.*started: .*VmRSS \([0-9]*\) kB.*/\1/p' "$work/fc.log")
+rss1=$(sed -n 's/.*stopped: .*VmRSS \([0-9]*\) kB.*/\1/p' "$work/fc.log")
+[ -n "$rss0" ] && [ -n "$rss1" ] || fail "no VmRSS in the log"
+[ "$rss1" -le $((rss0 + 256)) ] || fail "VmRSS grew from $rss0 kB to $rss1 kB"
+echo "sim_fc_check: $world seed $seed: the same mission in process and in tape-fc; VmRSS $rss0 kB at start, $rss1 kB after"
