@@ -4,13 +4,13 @@
 # and the sanitizers for the debug-asan preset.
 add_library(tape_flags INTERFACE)
 target_compile_options(tape_flags INTERFACE
-  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Woverloaded-virtual -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
-  -Wmisleading-indentation -Wundef
+  -Wall -Wextra -Wpedantic -Wshadow -Wcast-align -Wdouble-promotion -Wformat=2
+  -Wimplicit-fallthrough -Wmisleading-indentation -Wundef
+  # C++ only (the C ABI's test program is C).
+  $<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual -Wsuggest-override>
   $<$<CXX_COMPILER_ID:GNU>:-Wduplicated-cond -Wlogical-op>  # GCC only (clang: unknown options)
   # GCC 12 reports -Wrestrict inside libstdc++'s std::string at -O3 (GCC PR 105329, a false positive).
   $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
-  $<$<COMPILE_LANGUAGE:CXX>:-Wsuggest-override>
   -ffp-contract=off)
 if(TAPE_WERROR)
   target_compile_options(tape_flags INTERFACE -Werror)
