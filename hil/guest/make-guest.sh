@@ -3,8 +3,12 @@
 #   hil/guest/make-guest.sh ARCH WORKDIR SCENARIO [FILE...]
 # ARCH is arm64 or amd64. The guest is Debian's kernel (linux-image-ARCH; only the can, can-raw,
 # can-dev and vcan modules are kept), busybox, can-utils (candump, cansend, canplayer) with the
-# C library it needs, the FILEs (the project's static binaries, configuration) in /opt/tape, and
-# SCENARIO (a busybox sh script) run as /opt/tape/scenario.sh once vcan0 is up.
+# C library it needs, the FILEs (the project's binaries, configuration) in /opt/tape, and
+# SCENARIO (a busybox sh script) run as /opt/tape/scenario.sh once vcan0 and lo are up.
+# A dynamically linked FILE brings the shared libraries it needs (readelf's NEEDED, recursively)
+# into the guest's /lib: from the guest's own Debian packages first, then from SYSROOT (the
+# environment; e.g. build/aarch64/sysroot), then the cross toolchain's /usr/TRIPLE/lib (arm64) or
+# the host's /lib/TRIPLE (amd64).
 # Output: WORKDIR/vmlinuz and WORKDIR/initrd.gz. Downloads are cached in WORKDIR/debs.
 set -eu
 arch=${1:?usage: make-guest.sh ARCH WORKDIR SCENARIO [FILE...]}
@@ -62,7 +66,28 @@ for t in candump cansend canplayer cangen; do cp "$x/usr/bin/$t" "$r/usr/bin/"; 
 cp -L "$x/lib/$triple/libc.so.6" "$r/lib/$triple/"
 cp -L "$x/lib/$triple/$ld" "$r/lib/$triple/"
 if [ "$arch" = amd64 ]; then mkdir -p "$r/lib64" && ln -sf "/lib/$triple/$ld" "$r/lib64/$ld"; else ln -sf "$triple/$ld" "$r/lib/$ld"; fi
-for f in "$@"; do cp -L "$f" "$r/opt/tape/"; done
+case "$arch" in
+  arm64) hostlibs="/usr/$triple/lib" ;;
+  amd64) hostlibs="/lib/$triple /usr/lib/$triple" ;;
+esac
+libdirs="$x/lib/$triple $x/usr/lib/$triple ${SYSROOT:+$SYSROOT/lib/$triple $SYSROOT/usr/lib/$triple} $hostlibs"
+# The libraries an ELF file needs that the guest does not have yet, and theirs.
+copy_libs() {
+  for lib in $(readelf -d "$1" 2>/dev/null | sed -n 's/.*(NEEDED).*\[\(.*\)\].*/\1/p'); do
+    [ -e "$r/lib/$triple/$lib" ] && continue
+    found=""
+    for d in $libdirs; do
+      if [ -e "$d/$lib" ]; then found="$d/$lib"; break; fi
+    done
+    [ -n "$found" ] || { echo "make-guest: $1 needs $lib, not found in: $libdirs" >&2; exit 1; }
+    cp -L "$found" "$r/lib/$triple/"
+    copy_libs "$found"
+  done
+}
+for f in "$@"; do
+  cp -L "$f" "$r/opt/tape/"
+  if readelf -h "$f" >/dev/null 2>&1; then copy_libs "$f"; fi
+done
 cp "$scenario" "$r/opt/tape/scenario.sh"
 
 cat > "$r/init" <<'INIT'

@@ -146,3 +146,21 @@ tape_cli(cli_sim_pace_without_fc "-DCMD=${tape_cmd}|sim|--world|room-small|--pac
 # No tape-fc answering on UDP: the sim gives up after its tries, with one line.
 tape_cli(cli_sim_fc_silent "-DCMD=${tape_cmd}|sim|--world|room-small|--fc|udp:127.0.0.1:9|--fc-timeout|0.05" -DRC=nonzero
          "-DERR_REGEX=^tape: error: sim: --fc udp:127.0.0.1:9: no answer from tape-fc \\(5 hellos, 50 ms each\\)" -DERR_LINES=1)
+
+# Hardware-in-the-loop missions in emulated guests on a real vcan bus (label hil: `ctest --preset
+# hil`, after the aarch64 preset's build, whose binaries the arm64 guest runs). Each boots a guest,
+# flies room-small through tape-fc on vcan0 and checks the CAN log and tape-fc's figures on the
+# host (tests/hil/hil_mission.sh); about a minute each here.
+if(NOT CMAKE_CROSSCOMPILING)
+  foreach(arch amd64 arm64)
+    if(arch STREQUAL "amd64")
+      set(bdir ${CMAKE_BINARY_DIR})
+    else()
+      set(bdir ${PROJECT_SOURCE_DIR}/build/aarch64)
+    endif()
+    add_test(NAME hil_mission_${arch}
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/hil_mission.sh ${arch} ${bdir} ${CMAKE_BINARY_DIR}/hil-guest/${arch}
+                     $<TARGET_FILE:tape> 130)
+    set_tests_properties(hil_mission_${arch} PROPERTIES LABELS "hil" TIMEOUT 150)
+  endforeach()
+endif()
