@@ -33,6 +33,7 @@ add_subdirectory(hal)
 add_subdirectory(planner)
 add_subdirectory(firmware_iface)
 add_subdirectory(hil)
+include(firmware_iface/deploy/Packaging.cmake)  # cpack: the tape-fc .deb
 
 if(TAPE_BUILD_TESTS)
   enable_testing()
