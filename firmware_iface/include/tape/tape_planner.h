@@ -25,8 +25,9 @@
  * the limits (map changes per cycle, frontier and TSP work bounds; paper Alg. 2); local step
  * bounded by the RRT node and iteration limits (paper Alg. 3). Typical figures are in
  * firmware_iface/README.md.
- * Memory: the block only (about 20 MiB for a 22 x 10 x 6 m volume at 0.25 m, most of it the
- * voxel store and the 1 MiB change queue); a few kB of stack per call.
+ * Memory: the block only (21.9 MB for a 12 x 6 x 4 m volume at 0.25 m: mostly the planner's
+ * default capacities, the voxel store grows with the volume; 1 MiB of it is the change queue);
+ * a few kB of stack per call.
  */
 #ifndef TAPE_TAPE_PLANNER_H
 #define TAPE_TAPE_PLANNER_H
