@@ -40,9 +40,12 @@ kill -TERM $fc
 wait $fc
 fcrc=$?
 stamp "tape-fc stopped (exit $fcrc)"
-sleep 0.2
-kill $dump $emu
-wait $dump $emu 2>/dev/null
+# The devices stop between transfers; candump last, so the log ends with whole transfers.
+kill $emu
+wait $emu 2>/dev/null
+sleep 0.3
+kill $dump
+wait $dump 2>/dev/null
 cat sim.log
 tail -n 5 fc.log
 echo 1 > /proc/sys/kernel/printk  # no kernel lines inside the base64

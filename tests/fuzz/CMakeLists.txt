@@ -1,7 +1,7 @@
 # libFuzzer targets (the `fuzz` preset: clang, TAPE_FUZZ=ON). Each also has a short smoke run as a
 # ctest (its seed corpus plus a bounded number of mutations); long runs by hand, e.g.
 #   mkdir -p /tmp/c && build/fuzz/tests/fuzz/fuzz_candump -max_total_time=60 /tmp/c tests/fuzz/corpus/candump
-foreach(target fuzz_candump fuzz_reassembly)
+foreach(target fuzz_candump fuzz_reassembly fuzz_link)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE tape::fi tape_flags)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
