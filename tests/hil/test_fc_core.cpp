@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "tape/fi/fc/core.h"
+#include "tape/fi/fc/executive.h"
+#include "tape/fi/link/socket.h"
 #include "tape/hal/sim/can_bus.h"
 #include "tape/hil/can_emulators.h"
 #include "tape/rt/alloc_guard.h"
@@ -517,4 +519,65 @@ TEST(FcCore, FreeRunningMissionNoHeap) {
   EXPECT_GE(outputs, lcycle - 2) << "an output after every local cycle";
   EXPECT_EQ(r.core->link_stats().changes, r.v.sent);
   std::remove(room_config(LinkMode::kFree).histograms.c_str());
+}
+
+// The daemon's threads (the executive) and its socket: free-running, the planner rows on their
+// own clock, Outputs after every local cycle, a histogram request answered from the snapshots of
+// four threads, a clean stop. A few seconds of real time.
+TEST(FcDaemon, ThreadsAndSocketFreeRunning) {
+  FcConfig c = room_config(LinkMode::kFree);
+  c.link_address = "unix:/tmp/tape-test-fc-daemon-" + std::to_string(getpid()) + ".sock";
+  lk::LinkAddress a;
+  char err[200];
+  ASSERT_TRUE(lk::parse_address(c.link_address.c_str(), &a, err, sizeof err)) << err;
+  lk::LinkSocket server, client;
+  ASSERT_TRUE(server.open_server(a, err, sizeof err)) << err;
+  ASSERT_TRUE(client.open_client(a, err, sizeof err)) << err;
+  auto rig = std::make_unique<Rig>();
+  std::string e;
+  // The CAN devices on the simulated bus have no thread here: the CAN row is left out.
+  ASSERT_TRUE(rig->core->init(c, nullptr, &e)) << e;
+  FlightCore& core = *rig->core;
+  core.set_link(&server);
+  Executive exec;
+  const std::uint32_t rows = (1u << kRows) - 1 - (1u << kRowCan);
+  ASSERT_TRUE(exec.start(core, rows, false, false));
+  EXPECT_EQ(exec.report().threads, 3u);
+  std::uint8_t buf[lk::kMaxDatagram + 1];
+  lk::Hello h;
+  ASSERT_TRUE(client.send(buf, lk::encode(h, 1, buf, sizeof buf), client.server()));
+  int outputs = 0, acks = 0, hists = 0;
+  const rt::Nanos t0 = rt::monotonic_now();
+  std::uint32_t seq = 2;
+  bool asked = false;
+  while (rt::monotonic_now() - t0 < 2 * rt::kSecond) {
+    lk::Pose p;
+    p.time_ns = rt::monotonic_now() - t0;
+    p.position[2] = 1.0;
+    client.send(buf, lk::encode(p, seq++, buf, sizeof buf), client.server());
+    if (!asked && rt::monotonic_now() - t0 > rt::kSecond) {
+      lk::HistRequest r;
+      client.send(buf, lk::encode(r, seq++, buf, sizeof buf), client.server());
+      asked = true;
+    }
+    if (!client.wait_readable(20)) continue;
+    std::size_t n = 0;
+    while (client.receive(buf, sizeof buf, &n, nullptr)) {
+      lk::Header hd;
+      ASSERT_EQ(lk::decode_header(buf, n, &hd), lk::DecodeError::kOk);
+      outputs += hd.type == lk::MsgType::kOutput;
+      acks += hd.type == lk::MsgType::kHelloAck;
+      hists += hd.type == lk::MsgType::kHist;
+    }
+  }
+  exec.stop();
+  core.shutdown(rt::monotonic_now(), 2 * rt::kMillisecond, false);
+  EXPECT_EQ(acks, 1);
+  EXPECT_GE(outputs, 20) << "15 Hz for 2 s";
+  EXPECT_EQ(hists, 1);
+  EXPECT_GE(core.row_stats(kRowLocal).cycles(), 25u);
+  EXPECT_GE(core.row_stats(kRowGlobal).cycles(), 17u);
+  EXPECT_GE(core.row_stats(kRowLink).cycles(), 1000u);
+  EXPECT_EQ(core.link_stats().dropped(), 0u);
+  std::remove(c.histograms.c_str());
 }
