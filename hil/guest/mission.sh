@@ -7,7 +7,7 @@
 # Settings (optional) come from /opt/tape/hil.env: WORLD, SEED, PACE, TIMEOUT.
 WORLD=room-small
 SEED=3
-PACE=1.5        # mission seconds per wall second at most: the spool follows the tether in real time
+PACE=1          # mission seconds per wall second at most: the spool follows the tether in real time
 TIMEOUT=10      # s for each of tape-fc's answers (emulated machines pause)
 [ -f /opt/tape/hil.env ] && . /opt/tape/hil.env
 LINK=udp:127.0.0.1:14650

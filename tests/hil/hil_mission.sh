@@ -40,6 +40,7 @@ done
 
 # The mission.
 grep -q '"completed": true' "$res/sim.json" || { cat "$res/sim.log" >&2; fail "the mission did not complete"; }
+requests=$(tr -d '\n' < "$res/sim.json" | sed -n 's/.*"device_requests": *\([0-9]*\).*/\1/p')
 mission_s=$(sed -n 's/.*"mission_time_s": \([0-9.]*\).*/\1/p' "$res/sim.json" | awk '{ printf "%.1f", $1 }')
 # The CAN log: every line decodes, no error objects.
 "$host_tape" can decode "$res/can.log" --strict > "$res/decoded.jsonl" || {
@@ -83,7 +84,7 @@ rss1=$(sed -n 's/.*stopped: .*VmRSS \([0-9]*\) kB.*/\1/p' "$res/fc.log")
 [ -n "$rss0" ] && [ -n "$rss1" ] && [ "$rss1" -le $((rss0 + 256)) ] || fail "VmRSS $rss0 kB at start, $rss1 kB after"
 
 echo "hil_mission $arch: guest built in $(secs "$t0" "$t1") s, booted and flown in $(secs "$t1" "$t2") s"
-echo "  mission: completed in ${mission_s} s of mission time ($(sed -n 's/.*"distance_m": \([0-9.]*\).*/\1/p' "$res/sim.json" | awk '{ printf "%.1f", $1 }') m flown)"
+echo "  mission: completed in ${mission_s} s of mission time, ${requests:-?} cycles with a device request ($(sed -n 's/.*"distance_m": \([0-9.]*\).*/\1/p' "$res/sim.json" | awk '{ printf "%.1f", $1 }') m flown)"
 echo "  CAN: $frames frames, all decoded; NodeStatus from 10 20 30 31 32 33; spool commands $spool_n at $spool_hz Hz (longest gap $spool_gap s); $escs esc.Status"
 echo "  tape-fc local: $local_fig; global: $global_fig; can: $can_fig"
 echo "  tape-fc VmRSS: $rss0 kB at start, $rss1 kB after the mission"

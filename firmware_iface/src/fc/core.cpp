@@ -265,6 +265,17 @@ void FlightCore::can_row(const rt::Tick& t) {
   if (ack_return_home_.exchange(false, std::memory_order_relaxed)) can_->acknowledge_return_home();
   const DeviceHealth& h = can_->step(t.now, model_length_.load(std::memory_order_relaxed));
   device_.store(device_of(h.action), std::memory_order_relaxed);
+  if (h.action != last_action_) {
+    // Transitions only (rare): what the devices ask of the mission, and why.
+    char why[160] = "";
+    std::size_t at = 0;
+    for (std::uint32_t bit = 1; bit && at + 24 < sizeof why; bit <<= 1)
+      if ((h.cause & bit) && health::name(bit))
+        at += static_cast<std::size_t>(std::snprintf(why + at, sizeof why - at, "%s%s", at ? "," : "", health::name(bit)));
+    log("devices: %s%s%s%s (spool paid out %.2f m, model %.2f m)", to_string(h.action), at ? " (" : "", why,
+        at ? ")" : "", can_->spool().paid_out, model_length_.load(std::memory_order_relaxed));
+    last_action_ = h.action;
+  }
   CanBrief& b = can_own_;
   const SpoolState& sp = can_->spool();
   b.action = static_cast<std::uint8_t>(h.action);

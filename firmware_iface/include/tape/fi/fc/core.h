@@ -224,6 +224,7 @@ class FlightCore {
   rt::TripleBuffer<CanBrief> can_brief_;
   CanBrief planner_can_{};    // the planner rows' copy
   CanBrief can_own_{};        // the CAN row's own
+  SafeAction last_action_ = SafeAction::None;
 
   // Telemetry row.
   std::atomic<bool> hist_signal_{false};
