@@ -543,10 +543,17 @@ void FlightCore::on_hello(const link::Header&, const link::Hello& m, const link:
 }
 
 void FlightCore::reply_status(OutputStatus s, const link::Pose& m, const link::PeerAddr& to) {
-  fill_output(out_link_, m.step, m.step_seq, m.time_ns);
-  out_link_.status = s;
-  out_link_.setpoint_count = 0;
-  link_send(link::encode(out_link_, tx_seq_++, tx_buf_, sizeof tx_buf_), to);
+  // Only the link's own figures: free-running, the planner's output belongs to the planner thread.
+  link::Output& o = out_link_;
+  o = link::Output{};
+  o.step_seq = m.step_seq;
+  o.status = s;
+  o.cycle = m.step;
+  o.time_ns = m.time_ns;
+  o.changes_received = received_.load(std::memory_order_relaxed);
+  const std::uint64_t consumed = changes_consumed() - session_base_.load(std::memory_order_relaxed);
+  o.changes_consumed = consumed < o.changes_received ? consumed : o.changes_received;
+  link_send(link::encode(o, tx_seq_++, tx_buf_, sizeof tx_buf_), to);
 }
 
 void FlightCore::on_pose(const link::Pose& m, const link::PeerAddr& from, rt::Nanos) {
