@@ -114,7 +114,13 @@ list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emu_words)
 add_test(NAME sim_fc_equivalence
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sim_fc_check.sh $<TARGET_FILE:tape> $<TARGET_FILE:tape-fc>
                  ${CMAKE_CURRENT_BINARY_DIR}/sim_fc ${CMAKE_COMMAND})
-set_tests_properties(sim_fc_equivalence PROPERTIES LABELS "unit" TIMEOUT 300 ENVIRONMENT "EMULATOR=${emu_words}")
+if(TAPE_SANITIZE)
+  set(rss_check 0)
+else()
+  set(rss_check 1)
+endif()
+set_tests_properties(sim_fc_equivalence PROPERTIES LABELS "unit" TIMEOUT 300
+                     ENVIRONMENT "EMULATOR=${emu_words};RSS_CHECK=${rss_check}")
 # Its command line and configuration errors: one line naming the file and field, non-zero exit.
 set(fc_cmd "$<TARGET_FILE:tape-fc>")
 if(CMAKE_CROSSCOMPILING_EMULATOR)

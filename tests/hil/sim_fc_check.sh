@@ -3,7 +3,8 @@
 # the summaries must agree field by field. Also: tape-fc stops cleanly on SIGTERM, writes its
 # histograms, and its resident memory does not grow over the mission.
 #   sim_fc_check.sh TAPE TAPE_FC WORKDIR CMAKE [WORLD SEED]
-# EMULATOR (environment, optional): the command that runs the binaries (qemu in cross builds).
+# EMULATOR (environment, optional): the command that runs the binaries (qemu in cross builds);
+# RSS_CHECK=0: report the resident memory without checking it.
 set -eu
 tape=$1 fc=$2 work=$3 cmake=$4
 world=${5:-room-small}
@@ -50,5 +51,8 @@ $emu "$tape" sim --world "$world" --seed "$seed" --no-progress --json "$work/inp
 rss0=$(sed -n 's/.*started: .*VmRSS \([0-9]*\) kB.*/\1/p' "$work/fc.log")
 rss1=$(sed -n 's/.*stopped: .*VmRSS \([0-9]*\) kB.*/\1/p' "$work/fc.log")
 [ -n "$rss0" ] && [ -n "$rss1" ] || fail "no VmRSS in the log"
-[ "$rss1" -le $((rss0 + 256)) ] || fail "VmRSS grew from $rss0 kB to $rss1 kB"
+# (not under a sanitizer: its runtime's shadow memory and bookkeeping grow with use; RSS_CHECK=0)
+if [ "${RSS_CHECK:-1}" = 1 ]; then
+  [ "$rss1" -le $((rss0 + 256)) ] || fail "VmRSS grew from $rss0 kB to $rss1 kB"
+fi
 echo "sim_fc_check: $world seed $seed: the same mission in process and in tape-fc; VmRSS $rss0 kB at start, $rss1 kB after"
