@@ -68,7 +68,6 @@ double TetherModel::length() const {
 
 bool TetherModel::copy_state_from(const TetherModel& other) {
   if (&other == this) return true;
-  config_ = other.config_;
   if (other.size_ > max_contacts_) {
     reset(other.home());
     return false;

@@ -45,7 +45,7 @@ Mapper::Mapper(const World& world, const LidarConfig& lidar)
 
 Mapper::~Mapper() = default;
 
-const ScanStats& Mapper::scan(const Vec3& origin) {
+const ScanStats& Mapper::scan(const Vec3& origin, const Eigen::Matrix3d& attitude) {
   last_ = ScanStats{};
   const auto& g = world_.grid();
   int ox, oy, oz;
@@ -55,7 +55,8 @@ const ScanStats& Mapper::scan(const Vec3& origin) {
   pending_.clear();
   std::uint8_t* m = mirror_.data();
   std::size_t visited = 0;
-  for (const Vec3& u : lidar_.directions()) {
+  for (const Vec3& d : lidar_.directions()) {
+    const Vec3 u = attitude * d;
     dda::cast(g, m, World::kSolid, origin, u, lidar_.config().range, [&](long idx, bool solid) {
       ++visited;
       std::uint8_t& c = m[idx];

@@ -53,9 +53,11 @@ class Mapper {
   Mapper(const Mapper&) = delete;
   Mapper& operator=(const Mapper&) = delete;
 
-  // One scan from `origin`. An origin outside the grid or in a solid voxel scans nothing (and
-  // returns zeros). Returns this scan's figures.
-  const ScanStats& scan(const Vec3& origin);
+  // One scan from `origin`, the ray pattern turned by `attitude` (the sensor's orientation: a
+  // spinning LiDAR on a drone never repeats its pattern, so successive scans fill each other's
+  // gaps). An origin outside the grid or in a solid voxel scans nothing (and returns zeros).
+  // Returns this scan's figures.
+  const ScanStats& scan(const Vec3& origin, const Eigen::Matrix3d& attitude = Eigen::Matrix3d::Identity());
 
   // The map: change detection on; the changed keys accumulate until the ingest resets them.
   octomap::OcTree& tree() { return *tree_; }

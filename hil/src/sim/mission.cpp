@@ -2,6 +2,8 @@
 
 #include <octomap/OcTree.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -111,6 +113,7 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   ec.k4 = c.k4;
   ec.l_max = c.l_max > 0 ? c.l_max : w.l_max();
   ec.seed = c.seed;
+  m->lidar_rng_.reseed(c.seed, 0x4C69444152ull);  // "LiDAR": its own stream, independent of the planner's
   m->explorer_->start(w.home(), ec);
 
   m->mapper_ = std::make_unique<Mapper>(w, c.lidar);
@@ -154,7 +157,14 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
 
 void Mission::sensor_task(void* self, const rt::Tick&) {
   auto* m = static_cast<Mission*>(self);
-  m->mapper_->scan(m->pos_);
+  // The sensor's attitude at this scan: any heading, tilted by up to one elevation step.
+  const double yaw = m->lidar_rng_.uniform(0.0, 2.0 * M_PI);
+  const double tilt_axis = m->lidar_rng_.uniform(0.0, 2.0 * M_PI);
+  const double tilt = m->lidar_rng_.uniform(0.0, m->config_.lidar.v_res_deg * M_PI / 180.0);
+  const Eigen::Matrix3d attitude =
+      (Eigen::AngleAxisd(tilt, Vec3(std::cos(tilt_axis), std::sin(tilt_axis), 0.0)) *
+       Eigen::AngleAxisd(yaw, Vec3::UnitZ())).toRotationMatrix();
+  m->mapper_->scan(m->pos_, attitude);
   ++m->result_.scans;
   m->ingest_->add_changes(m->mapper_->tree());
   m->ingest_->pump(*m->queue_);
@@ -238,6 +248,48 @@ void Mission::local_task(void* self, const rt::Tick& t) {
                      sc.ok ? "ok" : "FAIL", sc.cost, sc.max_length, sc.end_length, sc.end_contacts, sc.f);
     }
     std::fprintf(stderr, "\n");
+    if (std::getenv("TAPE_DEBUG_PATHS") && out.state == MissionState::kReturnHome) {
+      std::fprintf(stderr, "  pos %.2f %.2f %.2f\n  contacts:", m->pos_.x(), m->pos_.y(), m->pos_.z());
+      for (const auto& c : m->explorer_->tether().contacts()) std::fprintf(stderr, " (%.2f %.2f %.2f)", c.p.x(), c.p.y(), c.p.z());
+      std::fprintf(stderr, "\n  true:");
+      for (const Vec3& q : m->true_tether_->polyline()) std::fprintf(stderr, " (%.2f %.2f %.2f)", q.x(), q.y(), q.z());
+      for (int o = 0; o < planner::kPathOptions; ++o) {
+        std::fprintf(stderr, "\n  %s:", planner::to_string(static_cast<planner::PathOption>(o)));
+        for (const Vec3& q : m->explorer_->local().option_path(static_cast<planner::PathOption>(o)))
+          std::fprintf(stderr, " (%.2f %.2f %.2f)", q.x(), q.y(), q.z());
+      }
+      std::fprintf(stderr, "\n");
+    }
+  }
+  if (std::getenv("TAPE_DEBUG_TRUTH")) {
+    const auto cs = m->explorer_->tether().contacts();
+    static bool bad_before = false;
+    bool bad = false;
+    for (std::size_t i = 0; i < cs.size(); ++i) {
+      const Vec3& a = cs[i].p;
+      const Vec3& b = i + 1 < cs.size() ? cs[i + 1].p : m->pos_;
+      if (!m->world_->truth().segment_free(a, b)) {
+        Vec3 fe, bl;
+        m->world_->truth().first_blocked(a, b, &fe, &bl);
+        if (!bad_before) {
+          std::fprintf(stderr, "t=%.2f model segment %zu (%.2f %.2f %.2f)-(%.2f %.2f %.2f) blocked in truth at (%.2f %.2f %.2f); planner map there: %d\n",
+                       rt::to_seconds(t.release), i, a.x(), a.y(), a.z(), b.x(), b.y(), b.z(), bl.x(), bl.y(), bl.z(),
+                       static_cast<int>(m->explorer_->map().state_at(bl)));
+        }
+        bad = true;
+      }
+    }
+    bad_before = bad;
+  }
+  if (const char* w = std::getenv("TAPE_DEBUG_TETHER")) {
+    double t0 = 0, t1 = 0;
+    if (std::sscanf(w, "%lf,%lf", &t0, &t1) == 2 && rt::to_seconds(t.release) >= t0 && rt::to_seconds(t.release) <= t1) {
+      std::fprintf(stderr, "t=%.2f pos (%.2f %.2f %.2f) model L=%.2f:", rt::to_seconds(t.release), m->pos_.x(), m->pos_.y(), m->pos_.z(), out.tether_length);
+      for (const auto& c : m->explorer_->tether().contacts()) std::fprintf(stderr, " (%.2f %.2f %.2f)", c.p.x(), c.p.y(), c.p.z());
+      std::fprintf(stderr, "\n      true L=%.2f:", m->true_tether_->length());
+      for (const Vec3& q : m->true_tether_->polyline()) std::fprintf(stderr, " (%.2f %.2f %.2f)", q.x(), q.y(), q.z());
+      std::fprintf(stderr, "\n");
+    }
   }
   m->setpoints_.assign(out.setpoints.begin(), out.setpoints.end());
   m->samples_.push_back({rt::to_seconds(t.release), m->pos_, m->true_tether_->length(), out.tether_length,

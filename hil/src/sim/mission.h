@@ -25,6 +25,7 @@
 #include "tape/planner/explorer.h"
 #include "tape/rt/histogram.h"
 #include "tape/rt/memory_plan.h"
+#include "tape/rt/prng.h"
 #include "tape/rt/task.h"
 
 namespace octomap {
@@ -168,6 +169,7 @@ class Mission {
   std::vector<rt::PhaseRecorder> recorders_;
 
   Vec3 pos_ = Vec3::Zero();
+  rt::Rng lidar_rng_;
   rt::Nanos now_ = 0;
   planner::DeviceRequest device_ = planner::DeviceRequest::kNone;
   std::vector<Vec3> setpoints_;
