@@ -58,6 +58,7 @@ bool GlobalPlanner::init(rt::Carver& c, const GlobalLimits& l) {
 }
 
 void GlobalPlanner::set_aside(const Vec3& viewpoint, int cycles) {
+  dirty_ = true;
   const std::uint64_t until = cycle_index_ + static_cast<std::uint64_t>(cycles > 0 ? cycles : 1);
   for (Aside& a : aside_)
     if ((a.where - viewpoint).norm() <= kAsideRadius) {
@@ -83,19 +84,41 @@ void GlobalPlanner::reset(const Vec3& home, const FrontierFilters& filters) {
   roadmap_.reset(home);
   prev_order_ids_.clear();
   cycle_index_ = 0;
+  solved_cycle_ = 0;
+  dirty_ = true;
   out_ = GlobalOutput{};
+}
+
+bool GlobalPlanner::idle(const Vec3& drone, bool map_changed) const {
+  if (map_changed || dirty_ || cycle_index_ - solved_cycle_ >= static_cast<std::uint64_t>(config_.max_idle_cycles) ||
+      (drone - solved_at_).norm() > config_.idle_move)
+    return false;
+  for (const Aside& a : aside_)
+    if (a.until == cycle_index_) return false;  // a place comes back this cycle
+  return true;
 }
 
 const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
                                          std::span<const VoxelChange> changes, std::size_t max_changes,
                                          const rt::PhaseProbe& probe) {
   ++cycle_index_;
-  out_ = GlobalOutput{};
   const std::uint64_t losses_before = map.stats().xi_losses;
-  out_.map_changes = static_cast<std::uint32_t>(map.apply(changes.data(), changes.size(), max_changes));
-  if (map.stats().xi_losses != losses_before || config_.revalidate_budget > 0)
-    roadmap_.revalidate(map.xi(), map.stats().xi_losses != losses_before ? config_.revalidate_budget : 4);
+  const auto applied = static_cast<std::uint32_t>(map.apply(changes.data(), changes.size(), max_changes));
+  const bool lost = map.stats().xi_losses != losses_before;
+  if (lost || config_.revalidate_budget > 0) roadmap_.revalidate(map.xi(), lost ? config_.revalidate_budget : 4);
   probe.mark(static_cast<int>(GlobalPhase::kMap));
+  if (idle(drone, applied > 0 || lost)) {
+    out_.map_changes = 0;
+    out_.idle = true;
+    if (!out_.tour.empty()) out_.tour[0] = drone;
+    for (int ph = static_cast<int>(GlobalPhase::kFrontier); ph <= static_cast<int>(GlobalPhase::kTsp); ++ph) probe.mark(ph);
+    return out_;
+  }
+  out_ = GlobalOutput{};
+  out_.map_changes = applied;
+  solved_cycle_ = cycle_index_;
+  solved_at_ = drone;
+  dirty_ = false;
 
   // Alg. 2 lines 1, 2, 6, 7.
   frontier_.process(map, filters_);

@@ -329,6 +329,23 @@ bool TetherModel::slide_pass(const CollisionSpace& s, StepCounts& c) {
         continue;
       }
     }
+    {
+      // A fold that holds nothing comes off (geometry.h: fold_probe); slides towards the chord
+      // cannot free it, as the chord runs back along a leg past the corner the string came round.
+      const bool top = i + 1 == size_;
+      const Vec3 nx = top ? drone_ : contacts_[i + 1].p;
+      Vec3 q;
+      if (config_.release_folds && fold_probe(contacts_[i - 1].p, contacts_[i].p, nx, 0.5 * res_, &q) && s.point_free(q) &&
+          sweep(s, contacts_[i - 1].p, q, nx, r_, top ? 0.0 : r_)) {
+        erase_contact(i);
+        ++c.popped;
+        ++stats_.removals;
+        ++stats_.folds_released;
+        lowest = std::min(lowest, i);
+        if (i >= size_) i = size_ - 1;
+        continue;
+      }
+    }
     const Slide r = slide_one(s, i);
     if (!r.moved && !r.inserted_left && !r.inserted_right) {
       --i;

@@ -259,6 +259,23 @@ void Mission::local_task(void* self, const rt::Tick& t) {
           std::fprintf(stderr, " (%.2f %.2f %.2f)", q.x(), q.y(), q.z());
       }
       std::fprintf(stderr, "\n");
+      // The prediction along T^t_CPG with other settings of the scratch model.
+      static std::vector<planner::Contact> cs(64), snaps(64 * 4);
+      const auto path = m->explorer_->local().option_path(planner::PathOption::kCPGt);
+      if (path.size() > 1) {
+        for (int variant = 0; variant < 4; ++variant) {
+          planner::TetherConfig tc;
+          tc.slide = variant >= 2;
+          tc.step_fraction = variant % 2 ? 2.0 : 0.5;
+          planner::TetherModel scratch;
+          scratch.init(cs.data(), snaps.data(), planner::TetherLimits{}, tc);
+          std::vector<Vec3> dense;
+          for (std::size_t i = 1; i < path.size(); ++i) dense.push_back(path[i]);
+          const planner::TetherPrediction pr = m->explorer_->tether().predict(m->explorer_->map().obstacles(), dense, scratch);
+          std::fprintf(stderr, "  predict slide=%d step=%.1f: max %.1f end %.1f cp %u ok %d degraded %d\n", tc.slide, tc.step_fraction,
+                       pr.max_length, pr.end_length, pr.end_contacts, pr.ok, pr.degraded);
+        }
+      }
     }
   }
   if (std::getenv("TAPE_DEBUG_TRUTH")) {
@@ -280,6 +297,20 @@ void Mission::local_task(void* self, const rt::Tick& t) {
       }
     }
     bad_before = bad;
+    static bool tbad_before = false;
+    bool tbad = false;
+    const auto& tp = m->true_tether_->polyline();
+    for (std::size_t i = 0; i + 1 < tp.size(); ++i) {
+      Vec3 fe, bl;
+      if (m->world_->truth().first_blocked(tp[i], tp[i + 1], &fe, &bl) && (bl - tp[i]).norm() > 0.02 && (bl - tp[i + 1]).norm() > 0.02) {
+        if (!tbad_before)
+          std::fprintf(stderr, "t=%.2f TRUE segment %zu (%.3f %.3f %.3f)-(%.3f %.3f %.3f) blocked in truth at (%.3f %.3f %.3f)\n",
+                       rt::to_seconds(t.release), i, tp[i].x(), tp[i].y(), tp[i].z(), tp[i + 1].x(), tp[i + 1].y(), tp[i + 1].z(),
+                       bl.x(), bl.y(), bl.z());
+        tbad = true;
+      }
+    }
+    tbad_before = tbad;
   }
   if (const char* w = std::getenv("TAPE_DEBUG_TETHER")) {
     double t0 = 0, t1 = 0;

@@ -45,6 +45,15 @@ bool TrueTether::slide(std::size_t i, int* budget) {
   if (i < 1 || i + 1 >= p_.size()) return false;
   const Vec3 a = p_[i - 1], b = p_[i + 1];
   const double eps = 1e-3 * space_.resolution();
+  // A fold that holds nothing (sliding towards the chord cannot free it: the chord runs back
+  // along a leg, and the move grazes the corner the string came round).
+  Vec3 q;
+  if (planner::fold_probe(a, p_[i], b, 0.5 * space_.resolution(), &q) && *budget > 1 && space_.point_free(q) &&
+      tri(a, q, b, budget)) {
+    p_.erase(p_.begin() + static_cast<long>(i));
+    ++stats_.removed;
+    return true;
+  }
   const Vec3 targets[3] = {planner::closest_on_segment(p_[i], a, b), a, b};
   for (int k = 0; k < 3; ++k) {
     const Vec3& t = targets[k];

@@ -34,4 +34,22 @@ inline Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
   return a + t * ab;
 }
 
+// A fold: a string through a, p, b turns back at p by more than 150° (its legs p→a and p→b
+// less than 30° apart). A taut string rests in a fold only on an obstacle inside that narrow
+// angle, and an obstacle of at least one voxel that holds the fold at p reaches into the angle
+// along its bisector. fold_probe() gives the point `reach` along the bisector from p (the caller
+// tests it, and the triangle (a, probe, b), for obstacles: both free, the fold holds nothing
+// and the string comes off p). False if a, p, b make no fold (or a leg is degenerate).
+inline bool fold_probe(const Vec3& a, const Vec3& p, const Vec3& b, double reach, Vec3* probe) {
+  const Vec3 u = a - p, v = b - p;
+  const double lu = u.norm(), lv = v.norm();
+  if (lu < 1e-12 || lv < 1e-12) return false;
+  const Vec3 w = u / lu + v / lv;
+  const double lw = w.norm();
+  // |u/lu + v/lv| = 2 cos(angle / 2); angle < 30° ⇔ lw > 2 cos 15°.
+  if (lw < 1.9318516525781366) return false;
+  *probe = p + (std::min({reach, 0.5 * lu, 0.5 * lv}) / lw) * w;
+  return true;
+}
+
 }  // namespace tape::planner

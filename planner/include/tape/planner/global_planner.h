@@ -42,6 +42,12 @@ struct GlobalConfig {
   double tether_weight = 1.0;    // kTetherTsp: metres of cost per metre of extra tether
   std::int32_t tsp_kicks = 500;  // the TSP's deterministic work budget per cycle (~2 ms, tsp.h)
   int revalidate_budget = 64;    // roadmap edges re-checked per cycle after Ξ^E losses
+  // An idle cycle — no map change applied, no goal set aside or back, the drone within
+  // idle_move metres of where the tour was last solved — keeps the last tour (O(1)): the map
+  // arrives at the SLAM rate, well below 10 Hz, and re-solving an unchanged problem gives the
+  // same goal. At least every max_idle_cycles cycles the tour is solved again anyway.
+  double idle_move = 0.5;
+  int max_idle_cycles = 10;
 };
 
 enum class GlobalPhase : int { kMap = 0, kFrontier = 1, kCosts = 2, kTsp = 3 };
@@ -64,6 +70,7 @@ struct GlobalOutput {
   std::uint32_t abandoned = 0;        // … kMaxRetries times: not planned for again
   std::uint32_t out_of_tether = 0;    // reachable but farther from home than the tether allows
   std::uint32_t map_changes = 0;      // applied this cycle
+  bool idle = false;                  // an idle cycle: the last tour kept (GlobalConfig::idle_move)
   TspResult tsp;
 };
 
@@ -74,7 +81,10 @@ class GlobalPlanner {
 
   // A new mission from `home`. The filters (entrance frustum, no-go boxes) apply from now on.
   void reset(const Vec3& home, const FrontierFilters& filters);
-  void set_config(const GlobalConfig& c) { config_ = c; }
+  void set_config(const GlobalConfig& c) {
+    config_ = c;
+    dirty_ = true;  // the next cycle solves again
+  }
   const GlobalConfig& config() const { return config_; }
 
   // Keeps the roadmap's breadcrumbs in step with the flight (call every local cycle).
@@ -100,6 +110,8 @@ class GlobalPlanner {
   const FrontierFilters& filters() const { return filters_; }
 
  private:
+  bool idle(const Vec3& drone, bool map_changed) const;
+
   GlobalLimits limits_{};
   GlobalConfig config_{};
   FrontierFilters filters_{};
@@ -116,6 +128,9 @@ class GlobalPlanner {
   rt::BoundedVector<std::int32_t> prev_order_ids_;
   float* cost_ = nullptr;                   // max_nodes²
   std::uint64_t cycle_index_ = 0;
+  std::uint64_t solved_cycle_ = 0;  // the last full cycle
+  Vec3 solved_at_ = Vec3::Zero();   // … and the drone's position then
+  bool dirty_ = true;               // something the map does not show changed (set aside, reset)
   struct Aside {
     Vec3 where;
     std::uint64_t until;  // UINT64_MAX: abandoned

@@ -116,6 +116,10 @@ struct TetherConfig {
   double slide_gain_fraction = 1e-7;  // a slide must shorten the tether by this, × resolution
   std::uint32_t max_slide_contacts = 64;  // contacts (from the drone backwards) slid per pass
   std::uint32_t slide_passes = 2;         // Gauss–Seidel passes per sub-step (stops when idle)
+  // Slides drop a contact where the string folds back on itself (turns by more than 150°) with
+  // nothing inside the fold (geometry.h: fold_probe). Off by default: on the voxel stopes it
+  // released real wraps as often as it freed stuck folds (measured, see planner/README.md).
+  bool release_folds = false;
 };
 
 // What one update() did.
@@ -140,6 +144,7 @@ struct TetherStats {
   std::uint64_t intermediate_kept = 0;   // ... and made the tether shorter
   std::uint64_t slides = 0;
   std::uint64_t removals = 0;           // interior contacts dropped after a slide
+  std::uint64_t folds_released = 0;     // … of which folds that held nothing (geometry.h)
   std::uint64_t contact_overflows = 0;  // stack full: new contact replaced CP(n)
   std::uint64_t wrap_limit_hits = 0;    // sub-step ended with wraps left to do
   std::uint64_t step_limit_hits = 0;    // update needed more than max_steps_per_update
