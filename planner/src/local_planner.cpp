@@ -43,7 +43,7 @@ bool LocalPlanner::init(rt::Carver& c, const LocalLimits& l) {
   // longer sub-steps; the sweeps between them are still checked whole.
   TetherConfig fast;
   fast.slide = false;
-  fast.step_fraction = 2.0;
+  fast.step_fraction = 4.0;
   return scratch_.init(c, l.tether, fast) && shortcut_model_.init(c, l.tether, fast) && c.ok();
 }
 

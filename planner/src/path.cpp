@@ -143,7 +143,7 @@ TetherShortcutStats tether_shortcut(const CollisionSpace& xi_e, std::span<const 
   if (in.size() < 2 || !scratch.initialised()) return fallback();
   scratch.reset(in[0]);
   for (std::size_t i = 1; i < in.size(); ++i) scratch.update(xi_e, in[i]);
-  if (!scratch.config().slide) scratch.settle(xi_e, 8);  // pull the contacts onto the corners once
+  if (!scratch.config().slide) scratch.settle(xi_e, 4);  // pull the contacts onto the corners once
   st.contacts = static_cast<std::uint32_t>(scratch.contact_count());
   if (scratch.degraded()) {
     st.degraded = true;

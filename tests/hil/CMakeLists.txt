@@ -96,6 +96,27 @@ tape_test(test_hil_world_files SOURCES test_world_files.cpp LIBS tape::hil)
 tape_test(test_hil_mapper SOURCES test_mapper.cpp LIBS tape::hil)
 tape_test(test_hil_true_tether SOURCES test_true_tether.cpp LIBS tape::hil)
 tape_test(test_hil_draw SOURCES test_draw.cpp LIBS tape::hil)
+tape_test(test_hil_mission SOURCES test_mission.cpp LIBS tape::hil)
+# tape sim's bad input: one line naming the field, a non-zero exit, nothing written to --out.
+set(sim_out "${CMAKE_CURRENT_BINARY_DIR}/sim_bad_out")
+foreach(bad "unknown_world|--world|nowhere|unknown world 'nowhere'"
+            "unknown_planner|--planner|foo|--planner: unknown planner 'foo'"
+            "negative_speed|--speed|-1|--speed must be in"
+            "k_count|--k|1,2,3|--k: '1,2,3' is not K1,K2,K3,K4"
+            "k_range|--k|1,2,3,-4|--k: every k must be in"
+            "home_malformed|--home|1,2|--home: '1,2' is not X,Y,Z"
+            "home_outside|--home|100,0,0|home 100.00,0.00,0.00 is outside"
+            "resolution|--resolution|0.001|--resolution must be in"
+            "missing_file|--world|/nonexistent/cave.stl|/nonexistent/cave.stl")
+  string(REPLACE "|" ";" parts "${bad}")
+  list(GET parts 0 label)
+  list(GET parts 1 opt)
+  list(GET parts 2 val)
+  list(GET parts 3 msg)
+  string(REGEX REPLACE "([][.*+?()^$\\])" "\\\\\\1" msg_re "${msg}")
+  tape_cli(cli_sim_bad_${label} "-DCMD=${tape_cmd}|sim|${opt}|${val}|--no-progress|--out|${sim_out}_${label}"
+           -DRC=nonzero "-DERR_REGEX=^tape: error: sim: .*${msg_re}" -DERR_LINES=1 "-DNO_PATH=${sim_out}_${label}")
+endforeach()
 foreach(t test_hil_world test_hil_world_files test_hil_mapper test_hil_true_tether test_hil_draw)
   target_compile_options(${t} PRIVATE $<$<CONFIG:Debug>:-O1>)  # voxel loops: as the library
 endforeach()

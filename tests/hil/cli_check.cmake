@@ -1,7 +1,7 @@
 # cmake -DCMD="a|b|c" [-DCMD2="d|e"] [-DINPUT=file] -DRC=0|nonzero [-DOUT_REGEX=re] [-DERR_REGEX=re]
-#       [-DERR_LINES=n] -P cli_check.cmake
+#       [-DERR_LINES=n] [-DNO_PATH=path] -P cli_check.cmake
 # Runs CMD (piped into CMD2 when given, with INPUT as the first command's stdin) and checks the
-# exit status, stdout and stderr. "|" separates arguments (so arguments can hold ";" and spaces).
+" separates arguments (so arguments can hold ";" and spaces).|" separates arguments (so arguments can hold ";" and spaces).
 string(REPLACE "|" ";" cmd "${CMD}")
 set(args COMMAND ${cmd})
 if(CMD2)
@@ -30,6 +30,9 @@ if(DEFINED ERR_LINES)
   if(NOT n EQUAL ERR_LINES)
     string(APPEND fail "stderr has ${n} lines, expected ${ERR_LINES}\n")
   endif()
+endif()
+if(DEFINED NO_PATH AND EXISTS "${NO_PATH}")
+  string(APPEND fail "${NO_PATH} exists: a failed run must leave nothing behind\n")
 endif()
 if(fail)
   message(FATAL_ERROR "${fail}--- stdout:\n${out}--- stderr:\n${err}")

@@ -2,6 +2,9 @@
 // pillar and unwrapping it by flying back must bring the tether back to the straight line.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <vector>
+
 #include "map_fixture.h"
 #include "tape/planner/tether.h"
 
@@ -85,4 +88,66 @@ TEST(TetherOnMap, PredictAlongTheWayBackUnwinds) {
   const TetherPrediction q = m.t.predict(obs, direct, scratch.t);
   EXPECT_GT(q.end_contacts, 1u);
   EXPECT_GT(q.end_length, 5.0);
+}
+
+namespace {
+
+// A round pillar (voxelised: a staircase of corners), floor to ceiling, radius 2 m at (10, 6).
+struct RoundHall : MapFixture {
+  RoundHall() : MapFixture(tape::test::box_limits(20, 12, 4, 0.25, 0.5)) {
+    fill(Vec3(0, 0, 0), Vec3(20, 12, 4), Occupancy::kOccupied);
+    fill(Vec3(0.3, 0.3, 0.3), Vec3(19.7, 11.7, 3.7), Occupancy::kFree);
+    const auto& g = map.grid();
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x) {
+          const Vec3 c = g.center(x, y, z);
+          if (std::hypot(c.x() - 10, c.y() - 6) <= 2.0) map.set(x, y, z, Occupancy::kOccupied);
+        }
+  }
+};
+
+// Points on a circle of radius r round (10, 6) at height z, from angle a0 to a1 (radians).
+std::vector<Vec3> arc(double r, double a0, double a1, double z, int n) {
+  std::vector<Vec3> v;
+  for (int k = 0; k <= n; ++k) {
+    const double a = a0 + (a1 - a0) * k / n;
+    v.emplace_back(10 + r * std::cos(a), 6 + r * std::sin(a), z);
+  }
+  return v;
+}
+
+}  // namespace
+
+// The local planner's way back (T^t_CPG) does not retrace the flight: it runs at the robot radius
+// from the obstacle, round the far side of the pillar the tether wraps. Predicting it must unwind.
+TEST(TetherOnMap, PredictAnOffsetRetraceRoundARoundPillarUnwinds) {
+  RoundHall h;
+  Model m, scratch;
+  const Vec3 home(2, 6, 2);
+  m.t.reset(home);
+  const auto& obs = h.map.obstacles();
+  // Out below the pillar, round its far side at 3 m, back above it.
+  const auto out = arc(3.0, -M_PI / 2, M_PI / 2, 2.0, 40);
+  fly(m.t, obs, home, out.front());
+  for (std::size_t i = 1; i < out.size(); ++i) fly(m.t, obs, out[i - 1], out[i]);
+  fly(m.t, obs, out.back(), Vec3(6, 9, 2));
+  ASSERT_GT(m.t.contact_count(), 2u);
+  const double wrapped = m.t.length();
+  // Back round the far side, 0.6 m off the pillar, in coarse points (predict sweeps between them).
+  std::vector<Vec3> back = arc(2.6, M_PI * 0.75, -M_PI / 2, 2.0, 12);
+  back.push_back(home + Vec3(1, 0, 0));
+  const TetherPrediction p = m.t.predict(obs, back, scratch.t);
+  ASSERT_TRUE(p.ok);
+  EXPECT_EQ(p.end_contacts, 1u) << "wrapped " << wrapped;
+  EXPECT_NEAR(p.end_length, 1.0, 0.05);
+  // The same with the local planner's scratch settings (no sliding per sub-step, long sub-steps).
+  TetherConfig fast;
+  fast.slide = false;
+  fast.step_fraction = 4.0;
+  scratch.t.set_config(fast);
+  const TetherPrediction f = m.t.predict(obs, back, scratch.t);
+  ASSERT_TRUE(f.ok);
+  EXPECT_EQ(f.end_contacts, 1u);
+  EXPECT_NEAR(f.end_length, 1.0, 0.05);
 }

@@ -1,0 +1,103 @@
+// One simulated mission (hil/src/sim/mission): the whole exploration loop — sensor, OctoMap
+// ingest, global and local cycles, vehicle, true tether — is deterministic bit for bit and
+// allocates nothing in the planner's cycles after init. Short missions (40 s of flight) keep the
+// test fast; the full missions are measured by `tape sim` and `tape study`.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "sim/mission.h"
+
+using namespace tape;
+using tape::hil::Mission;
+using tape::hil::MissionConfig;
+
+namespace {
+
+MissionConfig short_mission(std::uint64_t seed) {
+  MissionConfig c;
+  c.world = "stope-incline";
+  c.seed = seed;
+  c.max_time = 40.0;
+  return c;
+}
+
+std::unique_ptr<Mission> make(const MissionConfig& c) {
+  std::string err;
+  auto m = Mission::create(c, &err);
+  EXPECT_TRUE(m) << err;
+  return m;
+}
+
+}  // namespace
+
+TEST(Mission, SameSeedSamePlansBitForBit) {
+  auto a = make(short_mission(3)), b = make(short_mission(3));
+  ASSERT_TRUE(a && b);
+  const auto& ra = a->run();
+  const auto& rb = b->run();
+  ASSERT_GT(ra.diagnostics.replans, 5u);  // the local planner really planned
+  ASSERT_EQ(a->trajectory().size(), b->trajectory().size());
+  for (std::size_t i = 0; i < a->trajectory().size(); ++i)
+    ASSERT_EQ(a->trajectory()[i], b->trajectory()[i]) << "trajectory point " << i;
+  ASSERT_EQ(a->samples().size(), b->samples().size());
+  for (std::size_t i = 0; i < a->samples().size(); ++i) {
+    ASSERT_EQ(a->samples()[i].option, b->samples()[i].option) << "local cycle " << i;
+    ASSERT_EQ(a->samples()[i].tether_model, b->samples()[i].tether_model) << "local cycle " << i;
+  }
+  EXPECT_EQ(ra.distance_m, rb.distance_m);
+  EXPECT_EQ(ra.diagnostics.replans, rb.diagnostics.replans);
+  for (int o = 0; o < planner::kPathOptions; ++o)
+    EXPECT_EQ(ra.diagnostics.option_chosen[o], rb.diagnostics.option_chosen[o]);
+}
+
+TEST(Mission, AnotherSeedAnotherMission) {
+  // The determinism test above could pass with a mission that ignores its inputs: this one fails then.
+  auto a = make(short_mission(3)), b = make(short_mission(4));
+  ASSERT_TRUE(a && b);
+  a->run();
+  b->run();
+  EXPECT_NE(a->trajectory().back(), b->trajectory().back());
+}
+
+TEST(Mission, NoHeapInThePlannersCyclesAfterInit) {
+  auto m = make(short_mission(5));
+  ASSERT_TRUE(m);
+  const auto& r = m->run();
+  EXPECT_GT(r.global.count, 300u);
+  EXPECT_GT(r.local.count, 500u);
+  EXPECT_GT(r.diagnostics.replans, 5u);
+  EXPECT_EQ(r.heap_allocations_after_init, 0u);
+  EXPECT_GT(r.explored_fraction, 0.05);
+}
+
+TEST(Mission, BadConfigurationsNameTheirField) {
+  struct Case {
+    void (*edit)(MissionConfig&);
+    const char* field;
+  } cases[] = {
+      {[](MissionConfig& c) { c.speed = -1; }, "--speed"},
+      {[](MissionConfig& c) { c.speed = 0; }, "--speed"},
+      {[](MissionConfig& c) { c.k3 = -0.5; }, "--k"},
+      {[](MissionConfig& c) { c.k2 = 1e9; }, "--k"},
+      {[](MissionConfig& c) { c.resolution = 0.001; }, "--resolution"},
+      {[](MissionConfig& c) { c.l_max = -3; }, "--l-max"},
+      {[](MissionConfig& c) { c.max_time = 0; }, "--max-time"},
+      {[](MissionConfig& c) { c.robot_radius = 100; }, "--robot-radius"},
+  };
+  for (const Case& k : cases) {
+    MissionConfig c = short_mission(1);
+    k.edit(c);
+    const std::string e = hil::check_config(c);
+    EXPECT_EQ(e.rfind(k.field, 0), 0u) << "got: " << e;
+    std::string err;
+    EXPECT_FALSE(Mission::create(c, &err));
+    EXPECT_EQ(err, e);
+  }
+  EXPECT_EQ(hil::check_config(short_mission(1)), "");
+  std::string err;
+  MissionConfig c = short_mission(1);
+  c.world = "no-such-world";
+  EXPECT_FALSE(Mission::create(c, &err));
+  EXPECT_NE(err.find("unknown world 'no-such-world'"), std::string::npos) << err;
+}
