@@ -1,7 +1,8 @@
 # cmake -DCMD="a|b|c" [-DCMD2="d|e"] [-DINPUT=file] -DRC=0|nonzero [-DOUT_REGEX=re] [-DERR_REGEX=re]
 #       [-DERR_LINES=n] [-DNO_PATH=path] -P cli_check.cmake
 # Runs CMD (piped into CMD2 when given, with INPUT as the first command's stdin) and checks the
-" separates arguments (so arguments can hold ";" and spaces).|" separates arguments (so arguments can hold ";" and spaces).
+# exit status, stdout and stderr, and that NO_PATH was not created. "|" separates arguments (so
+# arguments can hold ";" and spaces).
 string(REPLACE "|" ";" cmd "${CMD}")
 set(args COMMAND ${cmd})
 if(CMD2)
