@@ -1,5 +1,6 @@
 #include "tape/planner/local_planner.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace tape::planner {
@@ -156,8 +157,22 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
         tether_shortcut(map.xi(), chain_.span(), shortcut_model_, paths_[static_cast<int>(PathOption::kCPGt)]);
       }
     }
-    for (int o = 0; o < kPathOptions; ++o)
-      if (result_.options[o].built) score(map, tether, static_cast<PathOption>(o));
+    for (int o = 0; o < kPathOptions; ++o) {
+      if (!result_.options[o].built) continue;
+      // Options often coincide (the rope shortcut of a detour through home or the contacts
+      // can come back to T_G): an identical path has the same score, without a prediction.
+      int same = -1;
+      for (int e = 0; e < o && same < 0; ++e)
+        if (result_.options[e].built && paths_[e].size() == paths_[o].size() &&
+            std::equal(paths_[e].span().begin(), paths_[e].span().end(), paths_[o].span().begin()))
+          same = e;
+      if (same >= 0) {
+        result_.options[o] = result_.options[same];
+        ++result_.predictions_shared;
+      } else {
+        score(map, tether, static_cast<PathOption>(o));
+      }
+    }
   }
 
   // Line 16: the option with the least f (ties: the earlier option, T_G first).

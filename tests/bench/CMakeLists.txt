@@ -24,3 +24,7 @@ target_link_libraries(bench_can PRIVATE tape::fi benchmark::benchmark tape_flags
 # The tether model and RRT-Rope on exact box worlds (the test support library, no hooks either).
 add_executable(bench_planner bench_planner.cpp)
 target_link_libraries(bench_planner PRIVATE tape_planner_testworld tape::planner benchmark::benchmark tape_flags)
+
+# The local cycle (Alg. 3) with >= 10 contacts on a stope-sized map (issue 4's figure).
+add_executable(bench_local bench_local.cpp)
+target_link_libraries(bench_local PRIVATE tape::hil tape::planner tape_flags)

@@ -71,6 +71,7 @@ struct LocalPlan {
   std::uint32_t rrt_queries = 0;
   std::uint32_t rrt_failures = 0;
   std::uint32_t snap_failures = 0;  // contact points without a Ξ^E stand-in: T_CPG not built
+  std::uint32_t predictions_shared = 0;  // options identical to an earlier one: its score reused
 };
 
 class LocalPlanner {
