@@ -82,6 +82,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   GlobalConfig g = global_.config();
   g.selection = traits(config.kind).selection;
   g.l_max = config.l_max;
+  g.max_idle_cycles = config.max_idle_global_cycles;
   global_.set_config(g);
   global_.reset(home, config.filters);
   LocalConfig lc = local_.config();

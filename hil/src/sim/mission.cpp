@@ -113,6 +113,7 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   ec.k4 = c.k4;
   ec.l_max = c.l_max > 0 ? c.l_max : w.l_max();
   ec.seed = c.seed;
+  if (const char* v = std::getenv("TAPE_DEBUG_IDLE_CYCLES")) ec.max_idle_global_cycles = std::atoi(v);  // experiments
   m->lidar_rng_.reseed(c.seed, 0x4C69444152ull);  // "LiDAR": its own stream, independent of the planner's
   m->explorer_->start(w.home(), ec);
 

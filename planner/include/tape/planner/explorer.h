@@ -72,6 +72,7 @@ struct ExplorerConfig {
   int max_plan_age_cycles = 45; // replan at least this often (local cycles) even if nothing changed
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
   rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
+  int max_idle_global_cycles = 10;   // GlobalConfig::max_idle_cycles (0: solve every cycle)
   FrontierFilters filters;
 };
 
