@@ -12,5 +12,6 @@ void register_can(CLI::App& app, int& rc);   // can_tool.cpp: `tape can decode|e
 void register_emu(CLI::App& app, int& rc);   // emu.cpp: `tape emu`
 void register_world(CLI::App& app, int& rc);
 void register_sim(CLI::App& app, int& rc);     // sim_command.cpp: `tape sim`
+void register_study(CLI::App& app, int& rc);   // study_command.cpp: `tape study`, `tape study merge`
 
 }  // namespace tape::hil

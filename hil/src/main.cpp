@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   tape::hil::register_emu(app, rc);
   tape::hil::register_world(app, rc);
   tape::hil::register_sim(app, rc);
+  tape::hil::register_study(app, rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

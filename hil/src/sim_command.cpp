@@ -11,10 +11,10 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <sstream>
 #include <string>
 
 #include "commands.h"
+#include "mission_options.h"
 #include "sim/draw.h"
 #include "sim/mission.h"
 #include "sim/sim_output.h"
@@ -25,40 +25,12 @@ namespace tape::hil {
 namespace {
 
 struct SimOptions {
-  MissionConfig mission;
+  MissionOptions m;
   std::string planner = "tape";
-  std::string home;
-  std::string k;
   std::string json;
   std::string out;
   bool progress = true;
 };
-
-bool parse_vec3(const std::string& s, Vec3* out) {
-  std::istringstream in(s);
-  char c1 = 0, c2 = 0;
-  double x, y, z;
-  if (!(in >> x >> c1 >> y >> c2 >> z) || c1 != ',' || c2 != ',') return false;
-  std::string rest;
-  if (in >> rest) return false;
-  *out = Vec3(x, y, z);
-  return out->allFinite();
-}
-
-bool parse_k(const std::string& s, MissionConfig* m) {
-  std::istringstream in(s);
-  double k[4];
-  char c[3];
-  if (!(in >> k[0] >> c[0] >> k[1] >> c[1] >> k[2] >> c[2] >> k[3])) return false;
-  if (c[0] != ',' || c[1] != ',' || c[2] != ',') return false;
-  std::string rest;
-  if (in >> rest) return false;
-  m->k1 = k[0];
-  m->k2 = k[1];
-  m->k3 = k[2];
-  m->k4 = k[3];
-  return true;
-}
 
 void print_progress(const std::string& label, double explored, double t, const char* state) {
   const int width = 30;
@@ -69,22 +41,15 @@ void print_progress(const std::string& label, double explored, double t, const c
 }
 
 int run(SimOptions& o) {
-  MissionConfig& c = o.mission;
+  MissionConfig& c = o.m.mission;
   if (!planner::parse_planner_kind(o.planner.c_str(), &c.planner)) {
     std::fprintf(stderr, "tape: error: sim: --planner: unknown planner '%s' (tape, tsp, nearest, nearest-local, biggest, gtape, gtape-local)\n",
                  o.planner.c_str());
     return 2;
   }
-  if (!o.home.empty()) {
-    Vec3 h;
-    if (!parse_vec3(o.home, &h)) {
-      std::fprintf(stderr, "tape: error: sim: --home: '%s' is not X,Y,Z in metres\n", o.home.c_str());
-      return 2;
-    }
-    c.home = h;
-  }
-  if (!o.k.empty() && !parse_k(o.k, &c)) {
-    std::fprintf(stderr, "tape: error: sim: --k: '%s' is not K1,K2,K3,K4\n", o.k.c_str());
+  const std::string bad = apply_mission_options(o.m);
+  if (!bad.empty()) {
+    std::fprintf(stderr, "tape: error: sim: %s\n", bad.c_str());
     return 2;
   }
   std::string err;
@@ -137,30 +102,16 @@ int run(SimOptions& o) {
 void register_sim(CLI::App& app, int& rc) {
   auto o = std::make_shared<SimOptions>();
   CLI::App* s = app.add_subcommand("sim", "fly one simulated mission and report it");
-  MissionConfig& m = o->mission;
+  MissionConfig& m = o->m.mission;
   s->add_option("--world", m.world, "stope-incline, stope-narrow, stope-large, hall-cluttered, or a .bt/.ot/.stl/.obj/.ply file")
       ->capture_default_str();
-  s->add_option("--home", o->home, "home X,Y,Z in metres (file worlds)");
   s->add_option("--planner", o->planner, "tape, tsp, nearest, nearest-local, biggest, gtape, gtape-local")->capture_default_str();
   s->add_option("--seed", m.seed, "mission seed (world details, RRT)")->capture_default_str();
-  s->add_option("--k", o->k, "decision function weights K1,K2,K3,K4 (default 1,7,1,10)");
-  s->add_option("--l-max", m.l_max, "tether length L_MAX in metres (0: the world's largest geodesic from home)");
-  s->add_option("--speed", m.speed, "flight speed, m/s")->capture_default_str();
-  s->add_option("--resolution", m.resolution, "voxel edge of the world and the planner map, m")->capture_default_str();
-  s->add_option("--robot-radius", m.robot_radius, "drone radius (the erosion of free space), m")->capture_default_str();
-  s->add_option("--range", m.lidar.range, "LiDAR range d_max, m")->capture_default_str();
-  s->add_option("--lidar-res", m.lidar.h_res_deg, "LiDAR angular resolution, degrees")->capture_default_str();
-  s->add_option("--scan-period", m.scan_period, "seconds between map updates")->capture_default_str();
-  s->add_option("--max-time", m.max_time, "mission time limit, s")->capture_default_str();
-  s->add_flag("--can", m.can, "fly with the spool and ESCs as DroneCAN emulators on the simulated bus");
-  s->add_option("--can-faults", m.can_faults, "CAN faults, e.g. loss=0.3,busoff_at=20,busoff_for=2 (implies --can)");
+  add_mission_options(s, o->m);
   s->add_option("--json", o->json, "write the summary as JSON to FILE, or - for the last line of stdout");
   s->add_option("--out", o->out, "write pictures (PNG, SVG), trajectory and tether CSV and the map (.bt) to DIR");
   s->add_flag("!--no-progress", o->progress, "no progress bar");
-  s->callback([o, &rc] {
-    o->mission.lidar.v_res_deg = o->mission.lidar.h_res_deg;
-    rc = run(*o);
-  });
+  s->callback([o, &rc] { rc = run(*o); });
 }
 
 }  // namespace tape::hil

@@ -712,7 +712,8 @@ bool draw_box_plots(const BoxPlotChart& c, const std::string& png, const std::st
   const int nrows = static_cast<int>((groups.size() + static_cast<std::size_t>(ncols) - 1) / static_cast<std::size_t>(ncols));
   const double pw = std::max(280.0, 50.0 * static_cast<double>(cats.size()) + 40), ph = 300;
   const double left = 90, top = 100, colgap = 90, rowgap = 120;
-  const double W = left + ncols * pw + (ncols - 1) * colgap + 40;
+  // At least wide enough for the key under the panels (one world: one panel).
+  const double W = std::max(620.0, left + ncols * pw + (ncols - 1) * colgap + 40);
   const double H = top + nrows * ph + (nrows - 1) * rowgap + 110;
   // values[group][category]
   std::map<std::string, std::map<std::string, std::vector<double>>> vals;
