@@ -104,3 +104,52 @@ set_tests_properties(test_hil_draw PROPERTIES ENVIRONMENT "LSAN_OPTIONS=suppress
 tape_test(test_hil_world_large SOURCES test_world_large.cpp LIBS tape::hil LABELS slow)
 add_test(NAME tape_world_info COMMAND tape world info stope-narrow --compare-octomap --json -)
 set_tests_properties(tape_world_info PROPERTIES LABELS "slow" TIMEOUT 300)
+
+# `tape study`: the plan, shards, rows, CSV and summary everywhere; end to end (the real tool and
+# its `tape sim` workers) on the host only. The tiny real study is "slow" (about 10 short missions).
+tape_test(test_hil_study SOURCES test_study.cpp LIBS tape::hil)
+if(NOT CMAKE_CROSSCOMPILING)
+  tape_test(test_hil_study_run SOURCES test_study_run.cpp LIBS tape::hil)
+  target_compile_definitions(test_hil_study_run PRIVATE TAPE_BIN="$<TARGET_FILE:tape>")
+  add_dependencies(test_hil_study_run tape)
+  set_tests_properties(test_hil_study_run PROPERTIES ENVIRONMENT "GTEST_FILTER=-*StudyTiny*")
+  add_test(NAME test_hil_study_tiny COMMAND test_hil_study_run --gtest_filter=*StudyTiny*)
+  set_tests_properties(test_hil_study_tiny PROPERTIES LABELS "slow" TIMEOUT 300)
+endif()
+# Bad input: one line naming the field, non-zero exit, --out not created. Each command line is
+# otherwise a one-mission study ($one), so a check that wrongly passes costs seconds, not a study.
+set(study_out ${CMAKE_CURRENT_BINARY_DIR}/study-bad-input-out)
+set(one "--seeds|1|--max-time|1")
+function(tape_study_bad name args regex)
+  tape_cli(${name} "-DCMD=${tape_cmd}|study|--out|${study_out}|${args}" -DRC=nonzero
+           "-DERR_REGEX=^tape: error: study: ${regex}" -DERR_LINES=1 -DABSENT=${study_out})
+endfunction()
+set(p1 "--planners|tape|${one}")
+set(w1 "--worlds|stope-narrow")
+tape_study_bad(cli_study_unknown_world "${p1}|--worlds|stope-nope" "--worlds: unknown world 'stope-nope' .built-in worlds: stope-incline")
+tape_study_bad(cli_study_missing_world_file "${p1}|--worlds|/nonexistent/cave.bt" "--worlds: /nonexistent/cave.bt: cannot open")
+tape_study_bad(cli_study_world_file_needs_home "${p1}|--worlds|${TAPE_SHARED_DIR}/worlds/geb079.bt" "--worlds: .*geb079.bt: a file world needs --home")
+tape_study_bad(cli_study_unknown_planner "${w1}|${one}|--planners|tape,astar" "--planners: unknown planner 'astar'")
+tape_study_bad(cli_study_empty_planner "${w1}|${one}|--planners|tape,,tsp" "--planners: an empty entry in 'tape,,tsp'")
+tape_study_bad(cli_study_seeds_zero "${w1}|--planners|tape|--max-time|1|--seeds|0" "--seeds: '0' is not a number of seeds in 1..100000")
+tape_study_bad(cli_study_seeds_word "${w1}|--planners|tape|--max-time|1|--seeds|eight" "--seeds: 'eight' is not a number of seeds")
+tape_study_bad(cli_study_seeds_negative "${w1}|--planners|tape|--max-time|1|--seeds|-2" "--seeds: '-2' is not a number of seeds")
+tape_study_bad(cli_study_first_seed "${w1}|${p1}|--first-seed|1.5" "--first-seed: '1.5' is not a seed")
+tape_study_bad(cli_study_shard_zero "${w1}|${p1}|--shard|0/0" "--shard: '0/0': N must be in 1..100000")
+tape_study_bad(cli_study_shard_past_n "${w1}|${p1}|--shard|3/2" "--shard: '3/2': I must be in 1..N")
+tape_study_bad(cli_study_shard_words "${w1}|${p1}|--shard|one/two" "--shard: 'one/two' is not I/N")
+tape_study_bad(cli_study_shard_no_slash "${w1}|${p1}|--shard|2" "--shard: '2' is not I/N")
+tape_study_bad(cli_study_bad_sweep "${w1}|${p1}|--sweep|k5" "--sweep: 'k5' is not k1, k2, k3 or k4")
+tape_study_bad(cli_study_values_word "${w1}|${p1}|--sweep|k2|--values|1,ten" "--values: 'ten' is not a number")
+tape_study_bad(cli_study_values_negative "${w1}|${p1}|--sweep|k2|--values|-1,2" "--values: -1 is outside a k's range .0, 10000.")
+tape_study_bad(cli_study_values_too_big "${w1}|${p1}|--sweep|k4|--values|1,1e5" "--values: 1e5 is outside a k's range")
+tape_study_bad(cli_study_values_without_sweep "${w1}|${p1}|--values|1,2" "--values: needs --sweep")
+tape_study_bad(cli_study_jobs_zero "${w1}|${p1}|--jobs|0" "--jobs: '0' is not a number of workers")
+tape_study_bad(cli_study_negative_speed "${w1}|${p1}|--speed|-1" "--speed must be in .0, 20. m/s")
+tape_study_bad(cli_study_bad_k "${w1}|${p1}|--k|1,2,3" "--k: '1,2,3' is not K1,K2,K3,K4")
+tape_study_bad(cli_study_bad_timeout "${w1}|${p1}|--worker-timeout|soon" "--worker-timeout: 'soon' is not a number of seconds")
+tape_cli(cli_study_unwritable_out "-DCMD=${tape_cmd}|study|--planners|tape|--worlds|stope-narrow|--seeds|1|--out|${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt/out"
+         -DRC=nonzero "-DERR_REGEX=^tape: error: study: --out: .*/CMakeLists.txt/out: cannot create" -DERR_LINES=1)
+tape_cli(cli_study_merge_not_a_study "-DCMD=${tape_cmd}|study|merge|${CMAKE_CURRENT_SOURCE_DIR}|--out|${study_out}"
+         -DRC=nonzero "-DERR_REGEX=^tape: error: study merge: .*: not a study folder \\(no study.json\\)" -DERR_LINES=1
+         -DABSENT=${study_out})

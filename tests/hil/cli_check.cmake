@@ -1,7 +1,11 @@
 # cmake -DCMD="a|b|c" [-DCMD2="d|e"] [-DINPUT=file] -DRC=0|nonzero [-DOUT_REGEX=re] [-DERR_REGEX=re]
-#       [-DERR_LINES=n] -P cli_check.cmake
+#       [-DERR_LINES=n] [-DABSENT=path] -P cli_check.cmake
 # Runs CMD (piped into CMD2 when given, with INPUT as the first command's stdin) and checks the
 # exit status, stdout and stderr. "|" separates arguments (so arguments can hold ";" and spaces).
+# ABSENT: a path removed before the run that must still not exist after it (nothing written).
+if(DEFINED ABSENT)
+  file(REMOVE_RECURSE "${ABSENT}")
+endif()
 string(REPLACE "|" ";" cmd "${CMD}")
 set(args COMMAND ${cmd})
 if(CMD2)
@@ -30,6 +34,9 @@ if(DEFINED ERR_LINES)
   if(NOT n EQUAL ERR_LINES)
     string(APPEND fail "stderr has ${n} lines, expected ${ERR_LINES}\n")
   endif()
+endif()
+if(DEFINED ABSENT AND EXISTS "${ABSENT}")
+  string(APPEND fail "${ABSENT} exists, expected nothing written\n")
 endif()
 if(fail)
   message(FATAL_ERROR "${fail}--- stdout:\n${out}--- stderr:\n${err}")
