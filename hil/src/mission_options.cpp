@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "tape/hil/can_rig.h"
+
 namespace tape::hil {
 
 namespace {
@@ -66,6 +68,11 @@ std::string apply_mission_options(MissionOptions& o) {
     c.home = h;
   }
   if (!o.k.empty() && !parse_k(o.k, &c)) return "--k: '" + o.k + "' is not K1,K2,K3,K4";
+  if (!c.can_faults.empty()) {
+    CanFaults faults;
+    std::string err;
+    if (!parse_can_faults(c.can_faults, faults, err)) return err;  // err names --can-faults
+  }
   return check_config(c);
 }
 

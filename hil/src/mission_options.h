@@ -23,8 +23,10 @@ struct MissionOptions {
 // --max-time, --can, --can-faults (not --world, --planner, --seed: the study has lists of those).
 void add_mission_options(CLI::App* cmd, MissionOptions& o);
 
-// Parses the typed options into o.mission and checks the whole configuration (check_config);
-// an empty string, or one line naming the field ("--home: '1,2' is not X,Y,Z in metres").
+// Parses the typed options into o.mission and checks the whole configuration (check_config, the
+// --can-faults string); an empty string, or one line naming the field ("--home: '1,2' is not
+// X,Y,Z in metres"). What needs the world (a resolution its limits cannot hold, a home outside
+// free space) is found when the mission is built.
 std::string apply_mission_options(MissionOptions& o);
 
 // The arguments (after `tape sim`) that reproduce c's settings: every option add_mission_options

@@ -153,3 +153,4 @@ tape_cli(cli_study_unwritable_out "-DCMD=${tape_cmd}|study|--planners|tape|--wor
 tape_cli(cli_study_merge_not_a_study "-DCMD=${tape_cmd}|study|merge|${CMAKE_CURRENT_SOURCE_DIR}|--out|${study_out}"
          -DRC=nonzero "-DERR_REGEX=^tape: error: study merge: .*: not a study folder \\(no study.json\\)" -DERR_LINES=1
          -DABSENT=${study_out})
+tape_study_bad(cli_study_bad_can_faults "${w1}|${p1}|--can-faults|loss=2" "--can-faults: loss=2: must be in")

@@ -194,11 +194,11 @@ std::string clock_text(double s) {
 }
 
 void draw_progress(std::size_t done, std::size_t total, std::size_t failed, std::size_t running, double elapsed) {
-  const int width = 30;
+  const int width = 24;
   const int filled = total ? static_cast<int>(static_cast<double>(width) * static_cast<double>(done) / static_cast<double>(total)) : width;
   const double eta = done ? elapsed * static_cast<double>(total - done) / static_cast<double>(done) : kNaN;
-  std::fprintf(stderr, "\rstudy [%.*s%*s] %zu/%zu missions, %zu failed, %zu running, %s elapsed, ETA %s   ", filled,
-               "##############################", width - filled, "", done, total, failed, running,
+  std::fprintf(stderr, "\rstudy [%.*s%*s] %zu/%zu done, %zu failed, %zu running, %s, ETA %s   ", filled,
+               "########################", width - filled, "", done, total, failed, running,
                clock_text(elapsed).c_str(), clock_text(eta).c_str());
   std::fflush(stderr);
 }
@@ -295,6 +295,7 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
   std::size_t next = 0, done = 0, failed = 0;
   const std::size_t jobs = static_cast<std::size_t>(std::max(1, o.jobs));
   auto last_draw = t0 - std::chrono::seconds(1);
+  bool reaped = true;
   while (done < missions.size() && !g_stop) {
     while (running.size() < jobs && next < missions.size()) {
       const std::size_t i = next++;
@@ -309,7 +310,12 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
       }
       running.push_back({pid, i, std::chrono::steady_clock::now()});
     }
-    bool reaped = false;
+    // Drawn after the refill, so "running" counts the replacement of a finished worker.
+    if (o.progress && (reaped || seconds_since(last_draw) >= 1.0)) {
+      draw_progress(done, missions.size(), failed, running.size(), seconds_since(t0));
+      last_draw = std::chrono::steady_clock::now();
+    }
+    reaped = false;
     for (std::size_t r = 0; r < running.size();) {
       int status = 0;
       rusage ru{};
@@ -335,13 +341,10 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
       }
       ++r;
     }
-    if (o.progress && (reaped || seconds_since(last_draw) >= 1.0)) {
-      draw_progress(done, missions.size(), failed, running.size(), seconds_since(t0));
-      last_draw = std::chrono::steady_clock::now();
-    }
     if (!reaped && done < missions.size()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   const bool stopped = g_stop != 0;
+  if (o.progress && !stopped) draw_progress(done, missions.size(), failed, 0, seconds_since(t0));
   // Interrupted: end our own workers (by pid) and reap them, so none outlives the study.
   for (const Running& r : running) kill(r.pid, SIGTERM);
   for (const Running& r : running) {
