@@ -250,7 +250,8 @@ struct Finished {
 };
 
 // results.csv, and for a whole study summary.json, the figures and the table; then study.json
-// and the move into place. Exit code: 0, or 1 if a mission failed or a file could not be written.
+// and the move into place (renames within one folder: the only step that could fail half-way, and
+// practically does not). Exit code: 0, or 1 if a mission failed or a file could not be written.
 int finish(const StudySpec& spec, const std::vector<ResultRow>& rows, Finished f, Staging& st) {
   const std::string& tmp = st.tmp();
   std::string err = write_file_atomic(tmp + "/results.csv", results_csv(rows));
@@ -259,7 +260,7 @@ int finish(const StudySpec& spec, const std::vector<ResultRow>& rows, Finished f
   f.files.push_back("results.csv");
   const bool whole = f.shard.count == 1;
   nlohmann::json summary;
-  std::string figures_note;
+  std::string figures_note, figure_err;
   if (whole && err.empty()) {
     summary = study_summary(spec, rows);
     err = write_file_atomic(tmp + "/summary.json", summary.dump(2) + "\n");
@@ -268,10 +269,16 @@ int finish(const StudySpec& spec, const std::vector<ResultRow>& rows, Finished f
       if (!drawing_available()) {
         figures_note = "no figures (built without cairo)";
       } else {
+        // A figure that cannot be drawn does not cost the study its results: they are kept, the
+        // error is reported and the exit code says so.
         std::vector<std::string> figs;
-        if (draw_study_figures(spec, rows, tmp, &figs, &err)) {
+        if (draw_study_figures(spec, rows, tmp, &figs, &figure_err)) {
           f.files.insert(f.files.end(), figs.begin(), figs.end());
           figures_note = figs.empty() ? "no figures (no mission succeeded)" : std::to_string(figs.size() / 2) + " figures (PNG, SVG)";
+        } else {
+          std::error_code ec;
+          for (const std::string& g : figs) fs::remove(tmp + "/" + g, ec);
+          figures_note = "no figures";
         }
       }
     }
@@ -295,6 +302,7 @@ int finish(const StudySpec& spec, const std::vector<ResultRow>& rows, Finished f
     error_line("--out: " + err);
     return 1;
   }
+  if (!figure_err.empty()) error_line("figures: " + figure_err);
   if (whole) {
     print_study_summary(stdout, spec, summary);
     std::printf("results.csv, summary.json and %s in %s/\n", figures_note.c_str(), st.dir().c_str());
@@ -302,12 +310,10 @@ int finish(const StudySpec& spec, const std::vector<ResultRow>& rows, Finished f
     std::printf("shard %zu/%zu: %zu missions in %s/results.csv; join the shards with `tape study merge DIR... --out DIR`\n",
                 f.shard.index, f.shard.count, rows.size(), st.dir().c_str());
   }
-  if (failed) {
+  if (failed)
     std::fprintf(stderr, "tape: study: %zu of %zu missions failed (the error column of %s/results.csv, logs in %s/logs/)\n",
                  failed, rows.size(), st.dir().c_str(), st.dir().c_str());
-    return 1;
-  }
-  return 0;
+  return failed || !figure_err.empty() ? 1 : 0;
 }
 
 int run_study(StudyOptions& o) {
@@ -485,6 +491,23 @@ int run_merge(MergeOptions& o) {
   if (!spec_from_json(first.manifest["spec"], &spec, &err)) {
     merge_error(first.dir + "/study.json: " + err);
     return 2;
+  }
+  // Each row must be the mission the plan has at its index (a hand-edited or mixed-up CSV is not
+  // merged silently).
+  const std::vector<StudyMission> plan = expand_study(spec);
+  if (plan.size() != total) {
+    merge_error(first.dir + "/study.json: missions_total " + std::to_string(total) + ", the plan has " +
+                std::to_string(plan.size()));
+    return 2;
+  }
+  for (const ResultRow& r : rows) {
+    const StudyMission& m = plan[std::stoul(r.at("mission"))];
+    const auto cell = [&](const char* c) { return r.count(c) ? r.at(c) : std::string(); };
+    if (cell("world") != m.world || cell("planner") != m.planner || cell("seed") != std::to_string(m.seed)) {
+      merge_error("results.csv: mission " + r.at("mission") + " is " + cell("world") + " " + cell("planner") + " seed " +
+                  cell("seed") + ", the plan has " + m.world + " " + m.planner + " seed " + std::to_string(m.seed));
+      return 2;
+    }
   }
   // Read everything before writing: --out may be one of the shard folders.
   Finished f;

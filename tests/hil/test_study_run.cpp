@@ -143,6 +143,67 @@ TEST_F(StudyDir, InterruptedStudyLeavesNothing) {
   EXPECT_FALSE(fs::exists(out));  // made by this study, so removed again
 }
 
+// Shard folders made by hand (no missions flown): the merge checks them against the plan.
+TEST_F(StudyDir, MergeChecksTheShardsAgainstThePlan) {
+  StudySpec spec;
+  spec.planners = {"tape", "tsp"};
+  spec.worlds = {"stope-narrow"};
+  spec.seeds = 2;
+  const std::vector<StudyMission> plan = expand_study(spec);
+  ASSERT_EQ(plan.size(), 4u);
+  auto write_shard = [&](const std::string& dir, std::size_t index, std::vector<ResultRow> rows,
+                         const StudySpec& sp) {
+    fs::create_directories(dir);
+    nlohmann::json m = {{"tape_study", 1}, {"spec", spec_json(sp)}, {"missions_total", expand_study(sp).size()},
+                        {"shard", {{"index", index}, {"count", 2}}}, {"files", {"results.csv", "study.json"}}};
+    std::ofstream(dir + "/study.json") << m.dump(2);
+    std::ofstream(dir + "/results.csv") << results_csv(rows);
+  };
+  std::vector<ResultRow> rows;
+  for (const StudyMission& m : plan) {
+    WorkerOutcome w;
+    w.ok = true;
+    w.summary = {{"distance_m", 100.0 + static_cast<double>(m.index)}, {"max_tether_m", 20.0}, {"final_tether_m", 0.1},
+                 {"l_max_m", 40.0}, {"explored_fraction", 0.995}, {"completed", true}};
+    rows.push_back(mission_row(m, w));
+  }
+  write_shard(path("a"), 1, {rows[0], rows[2]}, spec);
+  write_shard(path("b"), 2, {rows[1], rows[3]}, spec);
+  Result r = tape("study merge " + path("b") + " " + path("a") + " --out " + path("out"));
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_EQ(slurp(path("out/results.csv")), results_csv(rows));  // in the plan's order
+  const nlohmann::json s = nlohmann::json::parse(slurp(path("out/summary.json")));
+  EXPECT_DOUBLE_EQ(s["planners"][0]["distance_overhead_vs_tsp_pct"].get<double>(), 0.5 * (-200.0 / 102 - 200.0 / 103));
+  EXPECT_EQ(nlohmann::json::parse(slurp(path("out/study.json")))["shard"]["count"], 1);
+
+  // A row that is not the plan's mission at its index.
+  ResultRow odd = rows[1];
+  odd["seed"] = "9";
+  write_shard(path("b"), 2, {odd, rows[3]}, spec);
+  r = tape("study merge " + path("a") + " " + path("b") + " --out " + path("bad"));
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_EQ(r.err, "tape: error: study merge: results.csv: mission 1 is stope-narrow tape seed 9, the plan has "
+                   "stope-narrow tape seed 2\n");
+  // A row missing.
+  write_shard(path("b"), 2, {rows[3]}, spec);
+  r = tape("study merge " + path("a") + " " + path("b") + " --out " + path("bad"));
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("b/results.csv: 1 rows for the shard's 2 missions"), std::string::npos) << r.err;
+  // A row twice.
+  write_shard(path("b"), 2, {rows[1], rows[1], rows[3]}, spec);
+  r = tape("study merge " + path("a") + " " + path("b") + " --out " + path("bad"));
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("mission 1 appears twice"), std::string::npos) << r.err;
+  // Another study's shard.
+  StudySpec other = spec;
+  other.base.speed = 2;
+  write_shard(path("b"), 2, {rows[1], rows[3]}, other);
+  r = tape("study merge " + path("a") + " " + path("b") + " --out " + path("bad"));
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("not the same study as " + path("a") + " (mission_arguments differ)"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(path("bad")));
+}
+
 // Label slow: about 10 missions of a few seconds of CPU each.
 TEST_F(StudyDir, StudyTinyShardsMergeAndFigures) {
   const std::string base = "study --planners tape,tsp --worlds stope-narrow --seeds 2 --max-time 8 --no-progress";
