@@ -345,11 +345,19 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
   }
   const bool stopped = g_stop != 0;
   if (o.progress && !stopped) draw_progress(done, missions.size(), failed, 0, seconds_since(t0));
-  // Interrupted: end our own workers (by pid) and reap them, so none outlives the study.
+  // Interrupted: end our own workers (by pid) and reap them, so none outlives the study; one that
+  // has not ended 5 s after SIGTERM gets SIGKILL.
   for (const Running& r : running) kill(r.pid, SIGTERM);
+  const auto term = std::chrono::steady_clock::now();
   for (const Running& r : running) {
     int status = 0;
-    while (waitpid(r.pid, &status, 0) < 0 && errno == EINTR) {
+    bool killed = false;
+    while (waitpid(r.pid, &status, WNOHANG) == 0) {
+      if (!killed && seconds_since(term) > 5.0) {
+        kill(r.pid, SIGKILL);
+        killed = true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     const auto [po, pe] = paths(r.i);
     std::error_code ec;
@@ -579,7 +587,10 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-std::pair<double, double> mean_sd(const std::vector<double>& v) {
+struct MeanSd {
+  double mean, sd;
+};
+MeanSd mean_sd(const std::vector<double>& v) {
   double s = 0, s2 = 0;
   std::size_t n = 0;
   for (double x : v)
@@ -644,7 +655,7 @@ nlohmann::json group_stats(const std::vector<const ResultRow*>& rows, const std:
   j["sd_max_tether_m"] = jnum(ms);
   j["mean_final_tether_m"] = jnum(fm);
   j["sd_final_tether_m"] = jnum(fs);
-  j["distance_overhead_vs_tsp_pct"] = jnum(mean_sd(over).first);
+  j["distance_overhead_vs_tsp_pct"] = jnum(mean_sd(over).mean);
   j["overhead_pairs"] = over.size();
   j["median_cpu_s"] = jnum(median(cpu));
   j["median_mission_cpu_s"] = jnum(median(mcpu));
