@@ -215,6 +215,7 @@ class Staging {
     if (prev.is_object() && prev.contains("files") && prev["files"].is_array())
       for (const nlohmann::json& f : prev["files"])
         if (f.is_string() && safe_name(f.get<std::string>())) fs::remove(dir_ + "/" + f.get<std::string>(), ec);
+    if (fs::is_directory(dir_ + "/logs", ec) && fs::is_empty(dir_ + "/logs", ec)) fs::remove(dir_ + "/logs", ec);
     for (const std::string& f : files) {
       const fs::path to = fs::path(dir_) / f;
       fs::create_directories(to.parent_path(), ec);

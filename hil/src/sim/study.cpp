@@ -765,7 +765,7 @@ void print_study_summary(std::FILE* out, const StudySpec& s, const nlohmann::jso
     std::fprintf(out, "%-13s %5zu %6zu %10s %12s %12s %10s %14s %11s\n", g["planner"].get<std::string>().c_str(),
                  g["runs"].get<std::size_t>(), g["failed"].get<std::size_t>(), pct(g["within_l_max_pct"]).c_str(),
                  pct(g["final_tether_le_0_5_m_pct"]).c_str(), pct(g["explored_ge_0_99_pct"]).c_str(),
-                 pct(g["completed_pct"]).c_str(), over.c_str(), (fixed(g["median_cpu_s"], 2) + " s").c_str());
+                 pct(g["completed_pct"]).c_str(), over.c_str(), (g["median_cpu_s"].is_null() ? std::string("-") : fixed(g["median_cpu_s"], 2) + " s").c_str());
   }
   std::fprintf(out, "(percentages of the runs that did not fail; dist. vs tsp: mean over (pairs) of missions that "
                     "both completed on the same world and seed)\n");
