@@ -96,7 +96,8 @@ tape_test(test_hil_world_files SOURCES test_world_files.cpp LIBS tape::hil)
 tape_test(test_hil_mapper SOURCES test_mapper.cpp LIBS tape::hil)
 tape_test(test_hil_true_tether SOURCES test_true_tether.cpp LIBS tape::hil)
 tape_test(test_hil_draw SOURCES test_draw.cpp LIBS tape::hil)
-tape_test(test_hil_mission SOURCES test_mission.cpp LIBS tape::hil)
+# Whole missions (a few seconds each natively; minutes under ASan or qemu): release only.
+tape_test(test_hil_mission SOURCES test_mission.cpp LIBS tape::hil LABELS slow)
 # tape sim's bad input: one line naming the field, a non-zero exit, nothing written to --out.
 set(sim_out "${CMAKE_CURRENT_BINARY_DIR}/sim_bad_out")
 foreach(bad "unknown_world|--world|nowhere|unknown world 'nowhere'"
