@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "mission_options.h"
 #include "sim/draw.h"
 #include "sim/mapper.h"
 #include "sim/true_tether.h"
@@ -55,16 +56,6 @@ double cpu_s() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-bool parse_vec(const std::string& s, Vec3* v) {
-  std::istringstream in(s);
-  char c1 = 0, c2 = 0;
-  double x, y, z;
-  if (!(in >> x >> c1 >> y >> c2 >> z) || c1 != ',' || c2 != ',') return false;
-  std::string rest;
-  if (in >> rest) return false;
-  *v = Vec3(x, y, z);
-  return v->allFinite();
-}
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
@@ -114,7 +105,7 @@ int run_info(const WorldCmd& o) {
   wo.resolution = (is_tree && !o.res_given) ? 0.0 : o.res;
   if (!o.home.empty()) {
     Vec3 h;
-    if (!parse_vec(o.home, &h)) {
+    if (!parse_vec3(o.home, &h)) {
       std::fprintf(stderr, "tape: error: --home: expected X,Y,Z in metres, got '%s'\n", o.home.c_str());
       return 2;
     }
@@ -122,7 +113,7 @@ int run_info(const WorldCmd& o) {
   }
   if (!o.entrance.empty() || !o.forward.empty()) {
     Entrance e;
-    if (!parse_vec(o.entrance, &e.center) || !parse_vec(o.forward, &e.forward) || e.forward.norm() < 1e-9) {
+    if (!parse_vec3(o.entrance, &e.center) || !parse_vec3(o.forward, &e.forward) || e.forward.norm() < 1e-9) {
       std::fprintf(stderr, "tape: error: --entrance and --forward: expected X,Y,Z each (forward non-zero)\n");
       return 2;
     }

@@ -361,7 +361,8 @@ void Mission::vehicle_task(void* self, const rt::Tick& t) {
 
 void Mission::can_task(void* self, const rt::Tick& t) {
   auto* m = static_cast<Mission*>(self);
-  const CanRigState& s = m->can_->step(t.release, m->explorer_->tether().length(), m->true_tether_->length());
+  // The modelled length from the planner that flies (under --fc the local explorer only mirrors the map).
+  const CanRigState& s = m->can_->step(t.release, m->planner_->tether_length(), m->true_tether_->length());
   switch (s.health.action) {
     case fi::SafeAction::None: m->device_ = planner::DeviceRequest::kNone; break;
     case fi::SafeAction::Hold: m->device_ = planner::DeviceRequest::kHold; break;
