@@ -59,6 +59,7 @@ void TetherModel::reset(const Vec3& home) {
   drone_ = home;
   max_length_ = 0.0;
   stats_ = TetherStats{};
+  cursor_ = 1;
 }
 
 double TetherModel::length() const {
@@ -77,6 +78,7 @@ bool TetherModel::copy_state_from(const TetherModel& other) {
   drone_ = other.drone_;
   max_length_ = other.max_length_;
   stats_ = other.stats_;
+  cursor_ = other.cursor_;
   return true;
 }
 
@@ -131,6 +133,10 @@ TetherUpdate TetherModel::update(const CollisionSpace& obstacles, const Vec3& wp
 
 void TetherModel::step(const CollisionSpace& s, const Vec3& target, std::uint32_t depth,
                        StepCounts& c) {
+  if (config_.method == TetherMethod::kStringPull) {
+    pull_step(s, target, c);
+    return;
+  }
   ++stats_.steps;
   if (config_.swept_check) {
     sweep_to(s, target, c);
@@ -588,7 +594,143 @@ void TetherModel::recompute_costs(std::size_t from) {
                         contacts_[i].absorbed;
 }
 
+// ---- kStringPull ------------------------------------------------------------------------------
+// The string is the polyline home = vertex(0), …, vertex(size_ − 1), drone = vertex(size_). Each
+// sub-step appends the new drone position (the old one becomes a vertex: a free point the string
+// really passed), then removes vertices whose triangle with their neighbours is free (the string
+// sweeps exactly that area when it straightens) and slides the vertex next to the drone, and one
+// more by round robin, towards its neighbours' chord and along its two segments as far as both
+// swept triangles stay free (bisection). Every change sweeps only free area, so the string keeps
+// the homotopy of the flown path; vertices stay in free space, so a string can always come off
+// an obstacle it no longer bends on. Each slide shortens it; over sub-steps the vertices settle on
+// the corners and edges the string wraps.
+
+bool TetherModel::pull_tri(const CollisionSpace& s, const Vec3& a, const Vec3& b, const Vec3& c,
+                           int* budget) {
+  --*budget;
+  ++stats_.queries;
+  return s.triangle_free(a, b, c);
+}
+
+void TetherModel::pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget,
+                                  StepCounts& c) {
+  while (i >= 1 && i < size_ && *budget > 0) {
+    if (!pull_tri(s, vertex(i - 1), vertex(i), vertex(i + 1), budget)) return;
+    erase_contact(i);
+    dirty_from_ = std::min(dirty_from_, i);
+    ++stats_.relaxations;
+    ++c.popped;
+    --i;
+  }
+}
+
+bool TetherModel::pull_slide(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c) {
+  if (i < 1 || i >= size_) return false;
+  const Vec3 a = vertex(i - 1), b = vertex(i + 1);
+  const double eps = 1e-3 * res_;
+  // A fold that holds nothing: sliding towards the chord cannot free it (the chord runs back
+  // along a leg, and the move grazes the corner the string came round).
+  Vec3 q;
+  if (config_.pull_release_folds && fold_probe(a, contacts_[i].p, b, 0.5 * res_, &q) && *budget > 1 &&
+      s.point_free(q) && pull_tri(s, a, q, b, budget)) {
+    erase_contact(i);
+    dirty_from_ = std::min(dirty_from_, i);
+    ++stats_.removals;
+    ++stats_.folds_released;
+    ++c.popped;
+    return true;
+  }
+  const Vec3 targets[3] = {closest_on_segment(contacts_[i].p, a, b), a, b};
+  for (int k = 0; k < 3 && *budget > 0; ++k) {
+    const Vec3& t = targets[k];
+    const Vec3 x = contacts_[i].p;
+    if ((t - x).norm() < eps) continue;
+    // Moving along a segment towards its far end sweeps nothing of that segment's triangle (it
+    // is a piece of the segment, free already): not checked again, where rounding alone could
+    // decide on a grazed corner.
+    auto ok = [&](const Vec3& y) {
+      return (k == 1 || pull_tri(s, a, x, y, budget)) && (k == 2 || pull_tri(s, x, b, y, budget));
+    };
+    double lo = 0.0;
+    if (ok(t)) {
+      lo = 1.0;
+    } else {
+      double hi = 1.0;
+      for (std::uint32_t n = 0; n < config_.pull_bisections && *budget > 0; ++n) {
+        const double mid = 0.5 * (lo + hi);
+        (ok(x + mid * (t - x)) ? lo : hi) = mid;
+      }
+    }
+    if (lo > 0.0) {
+      contacts_[i].p = x + lo * (t - x);
+      dirty_from_ = std::min(dirty_from_, i);
+      ++stats_.slides;
+      ++c.slid;
+    }
+  }
+  // Collapsed onto a neighbour or straightened: drop it if its chord triangle is free.
+  if (*budget > 0 && pull_tri(s, a, contacts_[i].p, b, budget)) {
+    erase_contact(i);
+    dirty_from_ = std::min(dirty_from_, i);
+    ++stats_.removals;
+    ++c.popped;
+    return true;
+  }
+  return false;
+}
+
+void TetherModel::pull_step(const CollisionSpace& s, const Vec3& target, StepCounts& c) {
+  ++stats_.steps;
+  if ((target - drone_).squaredNorm() <= 0.0) return;
+  int budget = static_cast<int>(std::max<std::uint32_t>(config_.pull_checks_per_step, 4));
+  dirty_from_ = size_;
+  if (size_ == 1 && (drone_ - contacts_[0].p).squaredNorm() <= 0.0) {
+    drone_ = target;  // leaving home: nothing to keep
+  } else {
+    const std::size_t before = size_;
+    push_contact(drone_);
+    dirty_from_ = std::min(dirty_from_, size_ - 1);
+    drone_ = target;
+    pull_relax_back(s, size_ - 1, &budget, c);
+    if (size_ > before) {
+      ++stats_.wraps;
+      ++c.pushed;
+    }
+  }
+  // The vertex next to the drone moves most: slid every sub-step; one more by round robin.
+  if (size_ > 1 && budget > 0) {
+    const std::size_t last = size_ - 1;
+    if (pull_slide(s, last, &budget, c) && last >= 2) pull_relax_back(s, last - 1, &budget, c);
+  }
+  if (config_.slide && size_ > 2 && budget > 0) {
+    if (cursor_ < 1 || cursor_ + 1 >= size_) cursor_ = 1;  // all but the last vertex
+    const std::size_t i = cursor_++;
+    if (pull_slide(s, i, &budget, c) && i >= 2) pull_relax_back(s, i - 1, &budget, c);
+  }
+  if (budget <= 0) ++stats_.pull_budget_hits;
+  recompute_costs(dirty_from_);
+}
+
+void TetherModel::pull_settle(const CollisionSpace& s, std::uint32_t passes) {
+  StepCounts c;
+  const double per_slide = 3.0 * (2.0 + 2.0 * config_.pull_bisections) + 4.0;
+  for (std::uint32_t pass = 0; pass < passes && size_ > 1; ++pass) {
+    const double before = length();
+    int budget = static_cast<int>(std::min(1e9, per_slide * static_cast<double>(size_)));
+    dirty_from_ = size_;
+    for (std::size_t i = size_ - 1; i >= 1 && budget > 0; --i) pull_slide(s, i, &budget, c);
+    recompute_costs(dirty_from_);
+    if (before - length() < 1e-6) break;
+  }
+}
+
 void TetherModel::settle(const CollisionSpace& obstacles, std::uint32_t passes) {
+  if (config_.method == TetherMethod::kStringPull) {
+    const double res = obstacles.resolution();
+    res_ = res > 0.0 ? res : 1.0;
+    pull_settle(obstacles, passes);
+    return;
+  }
   StepCounts c;
   for (std::uint32_t k = 0; k < passes && size_ > 1; ++k)
     if (!slide_pass(obstacles, c)) break;

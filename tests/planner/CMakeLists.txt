@@ -17,6 +17,9 @@ target_include_directories(tape_planner_testworld PUBLIC support)
 
 tape_test(test_planner_box_world SOURCES test_box_world.cpp LIBS tape_planner_testworld)
 tape_test(test_planner_tether SOURCES test_tether.cpp LIBS tape_planner_testworld)
+# The same cases for the string-pull method (the default): method-specific tolerances in the file.
+tape_test(test_planner_tether_pull SOURCES test_tether.cpp LIBS tape_planner_testworld)
+target_compile_definitions(test_planner_tether_pull PRIVATE TAPE_TETHER_METHOD=kStringPull)
 # The unit sample asserts; the report (large sample, ablations) is a separate slow entry of the
 # same binary.
 tape_test(test_planner_tether_reference SOURCES test_tether_reference.cpp LIBS tape_planner_testworld)

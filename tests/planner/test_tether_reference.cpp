@@ -147,9 +147,18 @@ TEST(Reference, PillarTruthReproducesTheAnalyticCase) {
   std::printf("  3D string pulling on this case: %.6f (truth %.6f)\n", p.length, t.length);
 }
 
+namespace {
+// Alg. 1's contacts with sliding (TetherMethod::kContacts) and the string pull (the default).
+TetherConfig contacts_cfg() {
+  TetherConfig c;
+  c.method = planner::TetherMethod::kContacts;
+  return c;
+}
+}  // namespace
+
 TEST(TetherVsTruth, PillarHalls) {
-  const Summary s = pillar_summary(1, 4 * test::kSampleScale, TetherConfig{});
-  s.print("default model vs exact, pillar halls");
+  const Summary s = pillar_summary(1, 4 * test::kSampleScale, contacts_cfg());
+  s.print("contacts model vs exact, pillar halls");
   EXPECT_EQ(s.invalid, 0);
   EXPECT_GE(s.min_err, -1e-6) << "model shorter than the taut string: homotopy jump";
   EXPECT_LT(s.mean_abs, 5e-3);  // 0.05 × resolution
@@ -159,8 +168,8 @@ TEST(TetherVsTruth, PillarHalls) {
 
 // Waypoints 1 m apart (every 4th of the flight): the sub-steps and sweeps keep the homotopy.
 TEST(TetherVsTruth, FarApartWaypoints) {
-  const Summary s = pillar_summary(1, 4 * test::kSampleScale, TetherConfig{}, 4);
-  s.print("default model, waypoints 1 m apart");
+  const Summary s = pillar_summary(1, 4 * test::kSampleScale, contacts_cfg(), 4);
+  s.print("contacts model, waypoints 1 m apart");
   EXPECT_EQ(s.invalid, 0);
   EXPECT_GE(s.min_err, -1e-6);
   EXPECT_LT(s.mean_abs, 1e-2);
@@ -169,7 +178,7 @@ TEST(TetherVsTruth, FarApartWaypoints) {
 // Alg. 1 as printed (chord check, one step per waypoint, no sliding) loses the homotopy on this
 // sample: the test can fail, and the swept check is what prevents it.
 TEST(TetherVsTruth, ChordOnlyAlgorithmJumps) {
-  TetherConfig literal;
+  TetherConfig literal = contacts_cfg();
   literal.swept_check = false;
   literal.slide = false;
   literal.step_fraction = 1e9;
@@ -178,24 +187,41 @@ TEST(TetherVsTruth, ChordOnlyAlgorithmJumps) {
   EXPECT_GT(s.shorter + s.invalid, 0);
 }
 
+// The string pull (the default) on the same sample: never shorter than the taut string (its
+// vertices sweep only free area), but a few per cent long on these exact boxes, where vertices
+// come to rest in pairs on the faces next to a corner and hold each other (measured: mean 2.5 %,
+// max 7.6 %). On the voxel maps of the missions it tracks the simulator's truth where the contacts
+// model keeps stuck contacts (hil/README.md).
+TEST(TetherVsTruth, StringPullNeverShorter) {
+  const Summary s = pillar_summary(1, 4 * test::kSampleScale, TetherConfig{});
+  s.print("string pull vs exact, pillar halls");
+  EXPECT_EQ(s.invalid, 0);
+  EXPECT_GE(s.min_err, -1e-6) << "string shorter than the taut string: homotopy jump";
+  EXPECT_EQ(s.shorter, 0);
+  EXPECT_LT(s.max_rel, 0.10);
+}
+
 // Large sample and ablations (slow): the report.
 TEST(TetherReport, PillarHallsAndAblations) {
   const int n = 300;
   std::printf(
       "\nTether model vs exact taut string, pillar halls 20 x 16 x 6 m, 8 pillars, "
       "resolution 0.1 m, flights of 400 waypoints 0.25 m apart (100 m)\n");
-  const Summary def = pillar_summary(1, n, TetherConfig{});
-  def.print("default (swept + relaxations + sliding)");
+  const Summary def = pillar_summary(1, n, contacts_cfg());
+  def.print("contacts (swept + relaxations + sliding)");
   EXPECT_EQ(def.invalid, 0);
   EXPECT_GE(def.min_err, -1e-6);
-  pillar_summary(1, n, TetherConfig{}, 4).print("default, waypoints 1 m apart");
-  TetherConfig no_wrap;
+  pillar_summary(1, n, contacts_cfg(), 4).print("contacts, waypoints 1 m apart");
+  const Summary pull = pillar_summary(1, n, TetherConfig{});
+  pull.print("string pull (the default)");
+  EXPECT_GE(pull.min_err, -1e-6);
+  TetherConfig no_wrap = contacts_cfg();
   no_wrap.slide_wraps = false;
   pillar_summary(1, 100, no_wrap).print("sliding without slide wraps (100)");
-  TetherConfig no_slide;
+  TetherConfig no_slide = contacts_cfg();
   no_slide.slide = false;
   pillar_summary(1, 100, no_slide).print("swept + relaxations, no sliding (100)");
-  TetherConfig literal;
+  TetherConfig literal = contacts_cfg();
   literal.swept_check = false;
   literal.slide = false;
   literal.step_fraction = 1e9;

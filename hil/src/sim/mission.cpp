@@ -128,6 +128,34 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   }
   m->queue_ = std::make_unique<planner::MapChangeQueue>();
   m->true_tether_ = std::make_unique<TrueTether>(w.truth(), w.home());
+  if (std::getenv("TAPE_DEBUG_SHADOW")) {
+    const planner::TetherLimits tl = lim.tether;
+    m->shadow_mem_.resize(tl.max_contacts * (1 + tl.max_relax_depth));
+    m->shadow_ = std::make_unique<planner::TetherModel>();
+    planner::TetherConfig tc;
+    if (const char* v = std::getenv("TAPE_SHADOW_TC")) {  // name=value,… (experiments)
+      char key[32];
+      double val;
+      int n = 0;
+      while (std::sscanf(v, "%31[^=]=%lf%n", key, &val, &n) == 2) {
+        const std::string k = key;
+        if (k == "apex") tc.apex_fraction = val;
+        else if (k == "band") tc.band_fraction = val;
+        else if (k == "standoff") tc.standoff_fraction = val;
+        else if (k == "slide") tc.slide = val != 0;
+        else if (k == "step") tc.step_fraction = val;
+        else if (k == "relax") tc.intermediate_relaxation = val != 0;
+        else if (k == "folds") tc.release_folds = val != 0;
+        else if (k == "passes") tc.slide_passes = static_cast<std::uint32_t>(val);
+        else if (k == "prec") tc.bisection_precision = val;
+        v += n;
+        if (*v == ',') ++v;
+      }
+    }
+    m->shadow_->init(m->shadow_mem_.data(), m->shadow_mem_.data() + tl.max_contacts, tl, tc);
+    m->shadow_->reset(w.home());
+    m->string_on_map_ = std::make_unique<TrueTether>(m->explorer_->map().obstacles(), w.home());
+  }
   if (c.can || !c.can_faults.empty()) {
     CanRigConfig rc;
     std::string err;
@@ -323,6 +351,11 @@ void Mission::local_task(void* self, const rt::Tick& t) {
       std::fprintf(stderr, "\n      true L=%.2f:", m->true_tether_->length());
       for (const Vec3& q : m->true_tether_->polyline()) std::fprintf(stderr, " (%.2f %.2f %.2f)", q.x(), q.y(), q.z());
       std::fprintf(stderr, "\n");
+      if (m->shadow_) {
+        std::fprintf(stderr, "      shadow L=%.2f:", m->shadow_->length());
+        for (const auto& c : m->shadow_->contacts()) std::fprintf(stderr, " (%.2f %.2f %.2f)", c.p.x(), c.p.y(), c.p.z());
+        std::fprintf(stderr, "\n");
+      }
     }
   }
   m->setpoints_.assign(out.setpoints.begin(), out.setpoints.end());
@@ -356,6 +389,26 @@ void Mission::vehicle_task(void* self, const rt::Tick& t) {
     m->pos_ = p;
     m->trajectory_.push_back(p);
     m->true_tether_->step(p);
+    if (m->shadow_) {
+      m->shadow_->update(m->world_->truth(), p);
+      m->string_on_map_->step(p);
+      m->string_on_map_->step(p);
+      static int k = 0;
+      if (++k % 50 == 0 || std::fabs(m->shadow_->length() - m->true_tether_->length()) > 1.0) {
+        static bool said = false;
+        if (k % 50 == 0 || !said) {
+          std::fprintf(stderr, "shadow t=%.2f pos (%.2f %.2f %.2f) shadow L=%.2f cp=%zu true L=%.2f cp=%zu\n", rt::to_seconds(t.release), p.x(), p.y(), p.z(),
+                       m->shadow_->length(), m->shadow_->contact_count(), m->true_tether_->length(), m->true_tether_->contact_count());
+          if (std::fabs(m->shadow_->length() - m->true_tether_->length()) > 1.0 && !said) {
+            said = true;
+            for (const auto& c : m->shadow_->contacts()) std::fprintf(stderr, " (%.2f %.2f %.2f)", c.p.x(), c.p.y(), c.p.z());
+            std::fprintf(stderr, "\n true:");
+            for (const Vec3& q : m->true_tether_->polyline()) std::fprintf(stderr, " (%.2f %.2f %.2f)", q.x(), q.y(), q.z());
+            std::fprintf(stderr, "\n");
+          }
+        }
+      }
+    }
   }
 }
 
@@ -411,6 +464,14 @@ void Mission::finish() {
   r.final_tether_m = true_tether_->length();
   r.model_max_tether_m = planner_->tether_max_length();
   r.model_final_tether_m = planner_->tether_length();
+  if (string_on_map_) {
+    string_on_map_->settle(20000);
+    std::fprintf(stderr, "string pulling on the map: final %.2f max %.2f contacts %zu\n", string_on_map_->length(), string_on_map_->max_length(), string_on_map_->contact_count());
+  }
+  if (shadow_)
+    std::fprintf(stderr, "shadow (model on truth): final %.2f max %.2f contacts %zu | true final %.2f max %.2f | model final %.2f max %.2f\n",
+                 shadow_->length(), shadow_->max_length(), shadow_->contact_count(), r.final_tether_m, r.max_tether_m,
+                 r.model_final_tether_m, r.model_max_tether_m);
   r.explored_fraction = explored_fraction(*world_, explorer_->map());
   r.contact_points_max = planner_->diagnostics().contacts_max;
   r.completed = r.returned_home && out.reason == planner::ReturnReason::kExplored;

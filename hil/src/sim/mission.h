@@ -173,6 +173,10 @@ class Mission {
   std::unique_ptr<planner::Explorer> explorer_;
   std::unique_ptr<PlannerEndpoint> planner_;  // the explorer, or tape-fc (then explorer_ mirrors its map)
   std::unique_ptr<TrueTether> true_tether_;
+  // TAPE_DEBUG_SHADOW: the planner's tether model flown on the truth (model error vs map error).
+  std::unique_ptr<planner::TetherModel> shadow_;
+  std::vector<planner::Contact> shadow_mem_;
+  std::unique_ptr<TrueTether> string_on_map_;  // TAPE_DEBUG_SHADOW: the truth's string pulling on the planner's map
   std::unique_ptr<CanRig> can_;
   rt::LockstepRunner runner_;
   std::vector<rt::PhaseRecorder> recorders_;

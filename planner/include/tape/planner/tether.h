@@ -86,7 +86,21 @@ struct TetherLimits {
   std::uint32_t max_relax_depth = 2;  // intermediate-relaxation recursion (0 disables it)
 };
 
+// How the string is kept taut (see the file comment).
+enum class TetherMethod : std::uint8_t {
+  kStringPull,  // vertices from the flown waypoints, pulled taut through free space (default)
+  kContacts,    // Alg. 1's contacts placed on the obstacles by bisection, with slides
+};
+
 struct TetherConfig {
+  TetherMethod method = TetherMethod::kStringPull;
+  // kStringPull: triangle checks per sub-step (what is left waits for the next sub-step or
+  // settle()), bisection steps per slide move (1/2^n of the move), and whether a fold that
+  // holds nothing (geometry.h: fold_probe) comes off.
+  std::uint32_t pull_checks_per_step = 96;
+  std::uint32_t pull_bisections = 8;
+  bool pull_release_folds = true;
+  // The rest configures kContacts (step_fraction, max_steps_per_update and slide both).
   // false: Alg. 1 as printed (a contact only where the chord CP(n)→WP is blocked). For comparison
   // only: it lets the tether jump across obstacles.
   bool swept_check = true;
@@ -153,6 +167,8 @@ struct TetherStats {
   std::uint64_t invalid_sweeps = 0;     // nothing sensible to wrap (a waypoint path or the
                                         // tether itself inside an obstacle: map changed under it)
   std::uint64_t queries = 0;            // collision queries issued
+  std::uint64_t pull_budget_hits = 0;   // kStringPull: a sub-step used its whole check budget
+                                        // (the rest of the work waits for the next sub-steps)
 };
 
 // The tether along a planned path, from the model's current state (predict()).
@@ -226,6 +242,13 @@ class TetherModel {
     return static_cast<std::size_t>(l.max_relax_depth);
   }
   void step(const CollisionSpace& s, const Vec3& target, std::uint32_t depth, StepCounts& c);
+  // kStringPull.
+  const Vec3& vertex(std::size_t k) const { return k < size_ ? contacts_[k].p : drone_; }
+  bool pull_tri(const CollisionSpace& s, const Vec3& a, const Vec3& b, const Vec3& c, int* budget);
+  void pull_step(const CollisionSpace& s, const Vec3& target, StepCounts& c);
+  void pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
+  bool pull_slide(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
+  void pull_settle(const CollisionSpace& s, std::uint32_t passes);
   void sweep_to(const CollisionSpace& s, const Vec3& target, StepCounts& c);
   void chord_to(const CollisionSpace& s, const Vec3& target, StepCounts& c);
   bool relax(const CollisionSpace& s, StepCounts& c);
@@ -261,6 +284,8 @@ class TetherModel {
   double r_ = 0.0;     // apex ball
   double band_ = 0.0;  // band along moved sides
   double standoff_ = 0.0;
+  std::size_t cursor_ = 1;        // kStringPull: the next interior vertex slid by round robin
+  std::size_t dirty_from_ = 0;    // kStringPull: lowest vertex moved since costs were computed
 };
 
 }  // namespace tape::planner
