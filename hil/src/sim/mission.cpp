@@ -392,7 +392,6 @@ void Mission::vehicle_task(void* self, const rt::Tick& t) {
     if (m->shadow_) {
       m->shadow_->update(m->world_->truth(), p);
       m->string_on_map_->step(p);
-      m->string_on_map_->step(p);
       static int k = 0;
       if (++k % 50 == 0 || std::fabs(m->shadow_->length() - m->true_tether_->length()) > 1.0) {
         static bool said = false;
