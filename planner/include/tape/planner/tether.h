@@ -1,6 +1,26 @@
-// The 3D taut-tether model (paper Alg. 1, with the swept-triangle check of DESIGN.md §6).
+// The 3D taut-tether model (paper Alg. 1, with the swept-triangle check of DESIGN.md §6), in two
+// methods (TetherConfig::method) behind one interface.
 //
-// The tether runs from home through a stack of contact points to the drone: CP(1) = home, CP(n)
+// kStringPull (the default, what flies). The stack holds the string's vertices: home, then points
+// the string passed through, then the drone. Each sub-step of a move pushes the drone's previous
+// position (a free point the string really went through: Alg. 1's "new contact on a blocked
+// segment", placed where the string was rather than where a ray hit rock), then multi-relaxation
+// pops vertices from the drone back while the triangle (CP(i−1), CP(i), CP(i+1)) is free (the area
+// the string sweeps when it straightens), and the vertex next to the drone, plus one more by round
+// robin, slides towards its neighbours' chord and along its two segments as far as both swept
+// triangles stay free (pull_bisections halvings). A fold that holds nothing comes off
+// (geometry.h: fold_probe). Every change sweeps only free area, so the homotopy of the flown path
+// is kept; vertices stay in free space, so the string always comes off a corner it no longer
+// bends on. Intermediate relaxation is what the slides do continuously. Work: at most
+// pull_checks_per_step triangle checks per sub-step (what is left waits: counted in
+// stats().pull_budget_hits); settle() runs whole passes. Measured: never shorter than the taut
+// string; on exact box pillars a few per cent long (vertices resting in pairs on the faces next
+// to a corner: mean 2.5 %, tests/planner/test_tether_reference.cpp); on the voxel maps of the
+// missions it tracks the simulator's independent truth, where kContacts kept stuck contacts
+// (flown on the truth's own voxels: 90 m at the end of a mission whose taut string was 0.45 m).
+//
+// kContacts (Alg. 1's contacts on the obstacles, for comparison and its own tests). The tether
+// runs from home through a stack of contact points to the drone: CP(1) = home, CP(n)
 // the contact nearest the drone, each with its cumulative length along the tether
 // ("CP(n).cost()"), and L = CP(n).cost() + |CP(n) − drone|. Every new waypoint is reached in
 // sub-steps no longer than step_fraction × resolution; each sub-step
