@@ -283,7 +283,7 @@ void OctomapIngest::add_changes(octomap::OcTree& tree) {
     ++stats_.leaves;
     const octomap::point3d p = tree.keyToCoord(it->first);
     int x, y, z;
-    grid_.voxel_of(planner::Vec3(p.x(), p.y(), p.z()), &x, &y, &z);
+    grid_.voxel_of(planner::Vec3(static_cast<double>(p.x()), static_cast<double>(p.y()), static_cast<double>(p.z())), &x, &y, &z);
     if (!grid_.in_bounds(x, y, z)) {
       ++stats_.outside;
       continue;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace tape::planner {
 
@@ -31,7 +32,8 @@ EntranceFrustum EntranceFrustum::from_map(const PlannerMap& map, const Vec3& ent
   up.normalize();
   const Vec3 side = lateral_axis(forward, up);
   // 1. The slice: occupied voxels within half a voxel of the plane through `entrance`.
-  double lo_s = INFINITY, hi_s = -INFINITY, lo_u = INFINITY, hi_u = -INFINITY;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double lo_s = kInf, hi_s = -kInf, lo_u = kInf, hi_u = -kInf;
   const int r = static_cast<int>(std::ceil(reach / g.resolution));
   int cx, cy, cz;
   g.voxel_of(entrance, &cx, &cy, &cz);
@@ -108,8 +110,8 @@ bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
 void FrontierProcessor::finish_cluster(PlannerMap& map, Cluster& c) {
   const GridGeometry& g = map.grid();
   Vec3 sum = Vec3::Zero();
-  c.box.lo = Vec3::Constant(INFINITY);
-  c.box.hi = Vec3::Constant(-INFINITY);
+  c.box.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  c.box.hi = Vec3::Constant(-std::numeric_limits<double>::infinity());
   for (std::uint32_t k = 0; k < c.count; ++k) {
     const FrontierVoxel& v = order_[c.first + k];
     const Vec3 p = g.center(v.x, v.y, v.z);
@@ -118,7 +120,7 @@ void FrontierProcessor::finish_cluster(PlannerMap& map, Cluster& c) {
     c.box.hi = c.box.hi.cwiseMax(p);
   }
   c.centroid = sum / static_cast<double>(c.count);
-  double best = INFINITY;
+  double best = std::numeric_limits<double>::infinity();
   for (std::uint32_t k = 0; k < c.count; ++k) {
     const FrontierVoxel& v = order_[c.first + k];
     const Vec3 p = g.center(v.x, v.y, v.z);

@@ -213,7 +213,7 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
     out_.beyond_tether = out_.out_of_tether > 0;
     out_.tour.push_back(drone);
     out_.tour.push_back(home_);
-    out_.tour_length = cost_[kDroneNode * n + kHomeNode];
+    out_.tour_length = static_cast<double>(cost_[kDroneNode * n + kHomeNode]);
     prev_order_ids_.clear();
     probe.mark(static_cast<int>(GlobalPhase::kTsp));
     return out_;

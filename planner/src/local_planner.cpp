@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace tape::planner {
 
@@ -176,7 +177,7 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
   }
 
   // Line 16: the option with the least f (ties: the earlier option, T_G first).
-  double best = INFINITY;
+  double best = std::numeric_limits<double>::infinity();
   for (int o = 0; o < kPathOptions; ++o) {
     const OptionScore& s = result_.options[o];
     if (s.built && s.ok && s.f < best) {

@@ -37,8 +37,6 @@ int ball_count(int r) {
   return n;
 }
 
-constexpr std::size_t kBlockVoxels = std::size_t{1} << (3 * PlannerMap::kBlockShift);
-
 }  // namespace
 
 void GridGeometry::voxel_of(const Vec3& p, int* x, int* y, int* z) const {

@@ -2,6 +2,7 @@
 // skipping blocks that are wholly free in the view, and over voxels inside the others — and
 // triangles as a fan of such segments.
 #include <cmath>
+#include <limits>
 
 #include "tape/planner/map.h"
 
@@ -34,8 +35,8 @@ bool walk_cells(const Vec3& origin, double cell, const Vec3& a, const Vec3& b, V
       t_max[k] = (qa[k] - std::floor(qa[k])) / -d[k];
     } else {
       step[k] = 0;
-      t_delta[k] = INFINITY;
-      t_max[k] = INFINITY;
+      t_delta[k] = std::numeric_limits<double>::infinity();
+      t_max[k] = std::numeric_limits<double>::infinity();
     }
   }
   const int max_steps = std::abs(end[0] - v[0]) + std::abs(end[1] - v[1]) + std::abs(end[2] - v[2]) + 1;

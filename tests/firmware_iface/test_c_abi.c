@@ -65,7 +65,7 @@ int main(void) {
   badc.planner = 9;
   CHECK(tape_planner_init(raw, size, &limits, &badc, &p) == TAPE_ERR_CONFIG, "planner kind 9");
   badc = config;
-  badc.l_max = NAN;
+  badc.l_max = (double)NAN;
   CHECK(tape_planner_init(raw, size, &limits, &badc, &p) == TAPE_ERR_CONFIG, "l_max NaN");
   CHECK(p == NULL, "*out set on failure");
   CHECK(strcmp(tape_status_string(TAPE_ERR_MEMORY_ALIGN), "the memory block is not TAPE_MEMORY_ALIGN-aligned") == 0,
@@ -81,7 +81,7 @@ int main(void) {
   CHECK((size_t)dims[0] * (size_t)dims[1] * (size_t)dims[2] <= MAX_VOXELS, "grid larger than the test's");
   tape_input in;
   memset(&in, 0, sizeof in);
-  in.position[0] = NAN;
+  in.position[0] = (double)NAN;
   CHECK(tape_planner_local_step(p, &in, &out) == TAPE_ERR_INPUT, "NaN position accepted");
   in.position[0] = 0;
   in.device = 3;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -28,7 +29,7 @@ inline std::unique_ptr<hil::World> box_world(const Vec3& size, double res, const
   b.carve(hil::Shape::box({Vec3::Zero(), size}));
   for (const hil::Aabb& s : solids) b.fill(hil::Shape::box(s));
   std::string err;
-  auto w = b.build(home, std::nullopt, hil::Entrance{}, -INFINITY, &err);
+  auto w = b.build(home, std::nullopt, hil::Entrance{}, -std::numeric_limits<double>::infinity(), &err);
   EXPECT_TRUE(w) << err;
   return w;
 }

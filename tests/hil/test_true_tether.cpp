@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <limits>
 
 #include "sim/true_tether.h"
 #include "sim/world.h"
@@ -118,7 +119,7 @@ TEST(TrueTether, APocketEnteredAndLeft) {
   b.carve(Shape::box({Vec3(3, 12, 0), Vec3(11, 14, 4)}));
   std::string err;
   const Vec3 home(2, 2, 2);
-  auto w = b.build(home, std::nullopt, Entrance{}, -INFINITY, &err);
+  auto w = b.build(home, std::nullopt, Entrance{}, -std::numeric_limits<double>::infinity(), &err);
   ASSERT_TRUE(w) << err;
   TrueTether t(w->truth(), home);
   fly(t, home, Vec3(10, 4, 2));

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include "sim/world.h"
@@ -231,7 +232,7 @@ TEST(World, BadInputsGiveOneLineErrors) {
   expect_error("stope-narrow", o, "field 'resolution'");
   o.resolution = -1;
   expect_error("stope-narrow", o, "field 'resolution'");
-  o.resolution = NAN;
+  o.resolution = std::numeric_limits<double>::quiet_NaN();
   expect_error("stope-narrow", o, "field 'resolution'");
   o.resolution = 0.02;  // 2600 x 1300 x 1250 voxels
   expect_error("stope-narrow", o, "max_voxels");
@@ -251,7 +252,7 @@ TEST(World, BadInputsGiveOneLineErrors) {
   expect_error("stope-narrow", o, "not in free space");
   o.home = Vec3(500, 0, 0);
   expect_error("stope-narrow", o, "outside the world's grid");
-  o.home = Vec3(NAN, 0, 0);
+  o.home = Vec3(std::numeric_limits<double>::quiet_NaN(), 0, 0);
   expect_error("stope-narrow", o, "outside the world's grid");
   // A degenerate builder box.
   WorldBuilder b("flat", {Vec3(0, 0, 0), Vec3(10, 10, 0)}, WorldOptions{});
@@ -264,7 +265,7 @@ TEST(World, BadInputsGiveOneLineErrors) {
   WorldOptions so;
   WorldBuilder slot("slot", {Vec3(-1, -1, -1), Vec3(5, 1.6, 3)}, so);
   slot.carve(Shape::box({Vec3(0, 0, 0), Vec3(4, 0.6, 2)}));
-  EXPECT_FALSE(slot.build(Vec3(2, 0.3, 1), std::nullopt, Entrance{}, -INFINITY, &err));
+  EXPECT_FALSE(slot.build(Vec3(2, 0.3, 1), std::nullopt, Entrance{}, -std::numeric_limits<double>::infinity(), &err));
   EXPECT_NE(err.find("no collision-free configuration"), std::string::npos) << err;
 }
 

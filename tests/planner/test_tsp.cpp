@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numeric>
 #include <vector>
 
@@ -210,7 +211,7 @@ TEST(Tsp, ErrorsAreCodesAndLeaveTheOutputAlone) {
     auto bad = make_instance(Kind::kRandom, n, 5);
     bad[static_cast<std::size_t>(n) * (n - 1) + 0] = std::nan("");
     EXPECT_EQ(sv.tsp.solve_closed(bad.data(), n, {}, budget, out.data()).status, TspStatus::kBadCost) << n;
-    bad[static_cast<std::size_t>(n) * (n - 1) + 0] = INFINITY;
+    bad[static_cast<std::size_t>(n) * (n - 1) + 0] = std::numeric_limits<double>::infinity();
     EXPECT_EQ(sv.base.solve_open(bad.data(), n, 0, 1, {}, budget, out.data()).status, TspStatus::kBadCost) << n;
   }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <map>
 #include <numeric>
 
@@ -475,7 +476,7 @@ void view_layers(cairo_t* cr, const View& vw, const MissionPicture& pic, const P
 
 Aabb picture_bounds(const MissionPicture& pic) {
   if (pic.bounds.valid()) return pic.bounds;
-  Aabb b{Vec3::Constant(INFINITY), Vec3::Constant(-INFINITY)};
+  Aabb b{Vec3::Constant(std::numeric_limits<double>::infinity()), Vec3::Constant(-std::numeric_limits<double>::infinity())};
   auto eat = [&](const Vec3& p) {
     b.lo = b.lo.cwiseMin(p);
     b.hi = b.hi.cwiseMax(p);
@@ -726,7 +727,7 @@ bool draw_box_plots(const BoxPlotChart& c, const std::string& png, const std::st
     for (std::size_t g = 0; g < groups.size(); ++g) {
       const double x0 = left + static_cast<double>(g % static_cast<std::size_t>(ncols)) * (pw + colgap);
       const double y0 = top + static_cast<double>(g / static_cast<std::size_t>(ncols)) * (ph + rowgap);
-      double lo = INFINITY, hi = -INFINITY;
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
       for (const auto& [cat, v] : vals[groups[g]])
         for (double x : v) {
           lo = std::min(lo, x);
@@ -837,7 +838,7 @@ bool draw_sweep(const SweepChart& c, const std::string& png, const std::string& 
   for (const StudyRow& r : c.rows)
     if (std::isfinite(r.value)) vals[r.group][r.category].push_back(r.value);
   struct MS {
-    double mean = NAN, sd = 0;
+    double mean = std::numeric_limits<double>::quiet_NaN(), sd = 0;
   };
   auto ms = [&](const std::string& g, const std::string& k) {
     MS m;
@@ -852,7 +853,7 @@ bool draw_sweep(const SweepChart& c, const std::string& png, const std::string& 
     }
     return m;
   };
-  double lo = INFINITY, hi = -INFINITY;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto& g : groups)
     for (const auto& k : cats) {
       const MS m = ms(g, k);

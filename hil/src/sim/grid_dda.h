@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 
 #include "tape/planner/map.h"
 
@@ -38,8 +39,8 @@ bool walk(const GridGeometry& g, const Vec3& a, const Vec3& b, Visit&& visit) {
       t_max[k] = (qa[k] - std::floor(qa[k])) / -d[k];
     } else {
       step[k] = 0;
-      t_delta[k] = INFINITY;
-      t_max[k] = INFINITY;
+      t_delta[k] = std::numeric_limits<double>::infinity();
+      t_max[k] = std::numeric_limits<double>::infinity();
     }
   }
   const int max_steps = std::abs(end[0] - v[0]) + std::abs(end[1] - v[1]) + std::abs(end[2] - v[2]) + 1;
@@ -81,8 +82,8 @@ inline void cast(const GridGeometry& g, const unsigned char* cells, unsigned cha
       t_max[k] = (q[k] - f) * t_delta[k];
     } else {
       step[k] = 0;
-      t_delta[k] = INFINITY;
-      t_max[k] = INFINITY;
+      t_delta[k] = std::numeric_limits<double>::infinity();
+      t_max[k] = std::numeric_limits<double>::infinity();
     }
   }
   // The three crossings in scalars (not an array indexed by the axis): half the time per step.

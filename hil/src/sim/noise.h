@@ -58,7 +58,7 @@ class ValueNoise {
   static double smooth(double t) { return t * t * (3.0 - 2.0 * t); }
   double lattice(std::int64_t x, std::int64_t y, std::int64_t z) const {
     const auto m = static_cast<std::int64_t>(kSize - 1);
-    return table_[static_cast<std::size_t>((x & m) | ((y & m) << kBits) | ((z & m) << (2 * kBits)))];
+    return static_cast<double>(table_[static_cast<std::size_t>((x & m) | ((y & m) << kBits) | ((z & m) << (2 * kBits)))]);
   }
   std::unique_ptr<float[]> table_;
 };

@@ -27,8 +27,6 @@ std::string fmt_vec(const Vec3& v) {
   return b;
 }
 
-constexpr int kFace[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-
 // A CollisionSpace over the world's bytes: a voxel is free when (cell & mask) == value; outside
 // the grid is blocked. Triangles: a fan of DDA rays from the vertex opposite the shortest edge, the
 // rays ending at most half a voxel apart on that edge (the same guarantee as the planner's fan from
@@ -506,7 +504,7 @@ bool World::erode(std::string* error) {
     start = grid_.index(hx, hy, hz);
   } else {
     const int rm = static_cast<int>(std::ceil(2.0 / grid_.resolution));
-    double best = INFINITY;
+    double best = std::numeric_limits<double>::infinity();
     for (int z = std::max(0, hz - rm); z <= std::min(nz - 1, hz + rm); ++z)
       for (int y = std::max(0, hy - rm); y <= std::min(ny - 1, hy + rm); ++y)
         for (int x = std::max(0, hx - rm); x <= std::min(nx - 1, hx + rm); ++x) {

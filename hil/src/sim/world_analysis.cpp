@@ -165,7 +165,7 @@ void World::compute_l_max() {
   LMaxInfo info;
   info.cell = cell;
   info.cells = settled;
-  info.grid_max = dmax;
+  info.grid_max = static_cast<double>(dmax);
 
   // Candidates: the farthest cells, spread out.
   std::vector<std::uint32_t> far;
@@ -193,7 +193,7 @@ void World::compute_l_max() {
     std::vector<Vec3> cut = shortcut(path, xi());
     tighten(cut, xi(), 4);
     const double refined = polyline_length(cut);
-    const double value = std::min<double>(dist[c], refined) + home_gap;
+    const double value = std::min(static_cast<double>(dist[c]), refined) + home_gap;
     ++info.candidates;
     if (value > info.l_max) {
       info.l_max = value;

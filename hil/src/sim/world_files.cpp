@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 
 #include "sim/voxelize.h"
 #include "sim/world.h"
@@ -132,7 +133,7 @@ std::unique_ptr<World> load_octomap_world(const std::string& path, const WorldOp
   for (std::size_t i = 0; i < count.size(); ++i) cells[i] = count[i] == full ? 0 : World::kSolid;
   count.reset();
   tree.reset();
-  return b.build(*o.home, std::nullopt, entrance_of(o), -INFINITY, error);
+  return b.build(*o.home, std::nullopt, entrance_of(o), -std::numeric_limits<double>::infinity(), error);
 }
 
 std::unique_ptr<World> load_mesh_world(const std::string& path, const WorldOptions& o, std::string* error) {
@@ -218,7 +219,7 @@ std::unique_ptr<World> load_mesh_world(const std::string& path, const WorldOptio
   voxelize_triangles(b.grid(), tris, cells.data(), World::kSolid);
   tris.clear();
   tris.shrink_to_fit();
-  return b.build(*o.home, std::nullopt, entrance_of(o), -INFINITY, error);
+  return b.build(*o.home, std::nullopt, entrance_of(o), -std::numeric_limits<double>::infinity(), error);
 #else
   (void)o;
   *error = path + ": meshes need the desk tools (this build has no assimp)";
