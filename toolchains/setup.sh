@@ -1,7 +1,8 @@
 #!/bin/sh
 # Installs everything the project needs on Debian 12 (bookworm), with apt-get only: compilers and
-# build tools, the libraries, the aarch64/armhf cross toolchains and qemu user emulation, and what
-# the emulated HIL guests are built from. Idempotent: when everything is present it does nothing.
+# build tools, the libraries, the aarch64/armhf cross toolchains and qemu user emulation, what the
+# emulated HIL guests are built from, and systemd (systemd-analyze) and procps for the offline check
+# of the .deb's unit (nothing is started). Idempotent: when everything is present it does nothing.
 #   toolchains/setup.sh          (as root, or through sudo)
 set -eu
 
@@ -12,6 +13,7 @@ PACKAGES="
   g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user-static
   qemu-system-arm qemu-system-x86 busybox-static can-utils cpio kmod
   clang libclang-rt-14-dev
+  systemd procps
 "
 FOREIGN="arm64 armhf"
 

@@ -24,8 +24,9 @@ else()
   set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE ${arch})
 endif()
 # tape-fc links OctoMap and its own libraries statically; the rest is Debian 12's toolchain runtime
-# (set by hand: dpkg-shlibdeps cannot see a cross target's libraries).
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.36), libstdc++6 (>= 12), libgcc-s1 (>= 12), adduser")
+# (set by hand: dpkg-shlibdeps cannot see a cross target's libraries); adduser for postinst, procps
+# for the unit's ExecReload (/bin/kill; not essential in Debian, so a minimal image may lack it).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.36), libstdc++6 (>= 12), libgcc-s1 (>= 12), adduser, procps")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${deploy}/conffiles ${deploy}/postinst ${deploy}/prerm ${deploy}/postrm)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 set(CPACK_STRIP_FILES ON)  # the flight computer needs no symbols (keep the build tree's for debugging)

@@ -25,5 +25,10 @@ if(NOT TAPE_SANITIZE AND NOT TAPE_FUZZ)
   set(deb_arch ${CPACK_DEBIAN_PACKAGE_ARCHITECTURE})
   add_test(NAME deb_tape_fc COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/deb_check.sh ${CMAKE_BINARY_DIR}
                                        ${cmake_bin_dir}/cpack ${deb_arch} ${elf_machine})
-  set_tests_properties(deb_tape_fc PROPERTIES LABELS "unit" TIMEOUT 120)
+  set_tests_properties(deb_tape_fc PROPERTIES LABELS "unit" TIMEOUT 120 FIXTURES_SETUP tape_fc_deb)
+  # The unit of the unpacked package through systemd-analyze verify and security (offline, --root);
+  # skipped (77) only without systemd-analyze.
+  add_test(NAME deb_tape_fc_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/unit_check.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(deb_tape_fc_unit PROPERTIES LABELS "unit" TIMEOUT 60 FIXTURES_REQUIRED tape_fc_deb
+                                                   SKIP_RETURN_CODE 77)
 endif()

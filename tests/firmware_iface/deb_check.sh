@@ -13,6 +13,7 @@ deb=$(ls "$out"/tape-fc_*_"$arch".deb 2>/dev/null | head -n1)
 [ "$(dpkg-deb -f "$deb" Package)" = tape-fc ] || fail "Package is not tape-fc"
 [ "$(dpkg-deb -f "$deb" Architecture)" = "$arch" ] || fail "Architecture is not $arch"
 dpkg-deb -f "$deb" Depends | grep -q "libstdc++6" || fail "Depends lacks libstdc++6"
+dpkg-deb -f "$deb" Depends | grep -q "procps" || fail "Depends lacks procps (the unit's /bin/kill)"
 dpkg-deb -c "$deb" > "$out/contents"
 for f in ./usr/bin/tape-fc ./etc/tape/fc.toml ./lib/systemd/system/tape-fc.service \
          ./usr/share/doc/tape-fc/README.md ./usr/share/doc/tape-fc/VEHICLE_LINK.md; do
@@ -31,9 +32,5 @@ for k in "User=tape" "AmbientCapabilities=CAP_SYS_NICE CAP_IPC_LOCK" "LimitMEMLO
          "RestrictAddressFamilies=AF_CAN AF_UNIX AF_INET" "ExecStart=/usr/bin/tape-fc --config /etc/tape/fc.toml"; do
   grep -q "^$k" "$unit" || fail "the unit lacks $k"
 done
-if command -v systemd-analyze >/dev/null 2>&1; then
-  # Verified with the packaged binary standing in for /usr/bin/tape-fc.
-  sed "s|/usr/bin/tape-fc|$out/root/usr/bin/tape-fc|g" "$unit" > "$out/tape-fc.service"
-  systemd-analyze verify "$out/tape-fc.service" > "$out/verify.log" 2>&1 || { cat "$out/verify.log" >&2; fail "systemd-analyze verify"; }
-fi
+# systemd's own reading of the unit (systemd-analyze verify and security): unit_check.sh.
 echo "deb_check: $(basename "$deb"): $(wc -l < "$out/contents") entries, conffile, maintainer scripts, $machine tape-fc, hardened unit"
