@@ -80,7 +80,7 @@ bool FrontierFilters::filtered(const Vec3& p) const {
 }
 
 void FrontierProcessor::plan(rt::MemoryPlan& plan, const FrontierLimits& l) {
-  plan.add<std::uint32_t>("frontier.collected", l.max_frontier_voxels);
+  plan.add<FrontierVoxel>("frontier.collected", l.max_frontier_voxels);
   plan.add<FrontierVoxel>("frontier.order", l.max_frontier_voxels);
   plan.add<Cluster>("frontier.clusters", l.max_clusters);
   // Splitting can multiply candidates; bound them by the voxel capacity / the minimum size.
@@ -91,7 +91,7 @@ void FrontierProcessor::plan(rt::MemoryPlan& plan, const FrontierLimits& l) {
 bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
   limits_ = l;
   const std::size_t ncand = l.max_frontier_voxels / std::max<std::size_t>(1, l.min_cluster_voxels) + 1;
-  auto* col = carver.take<std::uint32_t>("frontier.collected", l.max_frontier_voxels);
+  auto* col = carver.take<FrontierVoxel>("frontier.collected", l.max_frontier_voxels);
   auto* ord = carver.take<FrontierVoxel>("frontier.order", l.max_frontier_voxels);
   auto* cl = carver.take<Cluster>("frontier.clusters", l.max_clusters);
   auto* ca = carver.take<Cluster>("frontier.candidates", ncand);
@@ -131,43 +131,84 @@ void FrontierProcessor::finish_cluster(PlannerMap& map, Cluster& c) {
   c.has_viewpoint = map.nearest_xi(c.mc, limits_.viewpoint_search_radius, true, &c.viewpoint);
 }
 
+namespace {
+
+struct RangeStats {
+  int lo[3] = {INT16_MAX, INT16_MAX, INT16_MAX};
+  int hi[3] = {INT16_MIN, INT16_MIN, INT16_MIN};
+  std::int64_t sum[3] = {0, 0, 0};
+  void add(const FrontierVoxel& v) {
+    const int c[3] = {v.x, v.y, v.z};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], c[a]);
+      hi[a] = std::max(hi[a], c[a]);
+      sum[a] += c[a];
+    }
+  }
+};
+
+}  // namespace
+
 void FrontierProcessor::split_and_emit(PlannerMap& map, std::uint32_t first, std::uint32_t count) {
-  // In voxel units: integer bounds and sums, no index arithmetic.
+  // In voxel units: integer bounds and sums, no index arithmetic. Each range's bounds and sums
+  // come with it: the root's from one pass, every half's from the partition that made it, so a
+  // level of splitting costs one pass over its voxels.
   const double max_extent = limits_.max_cluster_extent / map.grid().resolution;
-  stack_.clear();
-  stack_.push_back({first, count});
+  auto make = [](std::uint32_t f, std::uint32_t n, const RangeStats& st) {
+    Range r{f, n, {}, {}, {}};
+    for (int a = 0; a < 3; ++a) {
+      r.lo[a] = st.lo[a];
+      r.hi[a] = st.hi[a];
+      r.sum[a] = st.sum[a];
+    }
+    return r;
+  };
+  {
+    RangeStats root;
+    for (std::uint32_t k = 0; k < count; ++k) root.add(order_[first + k]);
+    stack_.clear();
+    stack_.push_back(make(first, count, root));
+  }
   while (!stack_.empty()) {
     const Range r = stack_.back();
     stack_.pop_back();
-    int lo[3] = {INT16_MAX, INT16_MAX, INT16_MAX}, hi[3] = {INT16_MIN, INT16_MIN, INT16_MIN};
-    std::int64_t sum[3] = {0, 0, 0};
-    for (std::uint32_t k = 0; k < r.count; ++k) {
-      const FrontierVoxel& v = order_[r.first + k];
-      const int c[3] = {v.x, v.y, v.z};
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = std::min(lo[a], c[a]);
-        hi[a] = std::max(hi[a], c[a]);
-        sum[a] += c[a];
-      }
-    }
     int axis = 0;
     for (int a = 1; a < 3; ++a)
-      if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
-    const int longest = hi[axis] - lo[axis];
+      if (r.hi[a] - r.lo[a] > r.hi[axis] - r.lo[axis]) axis = a;
+    const int longest = r.hi[axis] - r.lo[axis];
     const bool too_big = r.count > limits_.max_cluster_voxels || longest > max_extent;
     if (too_big && r.count >= 2 && stack_.size() + 2 <= stack_.capacity()) {
       // Cut at the mean along the longest axis; both halves are non-empty because the extent > 0.
-      const double cut = static_cast<double>(sum[axis]) / static_cast<double>(r.count);
-      FrontierVoxel* b = order_.data() + r.first;
-      FrontierVoxel* m = std::partition(b, b + r.count, [&](const FrontierVoxel& v) {
+      // The partition is std::partition's (bidirectional: from both ends, swapping misplaced
+      // pairs), written out so that it also accumulates each half's bounds and sums.
+      const double cut = static_cast<double>(r.sum[axis]) / static_cast<double>(r.count);
+      auto left_of = [&](const FrontierVoxel& v) {
         const int c = axis == 0 ? v.x : axis == 1 ? v.y : v.z;
         return c < cut;
-      });
-      const auto left = static_cast<std::uint32_t>(m - b);
+      };
+      RangeStats ls, rs;
+      FrontierVoxel* b = order_.data() + r.first;
+      FrontierVoxel* f = b;
+      FrontierVoxel* l = b + r.count;
+      for (;;) {
+        while (f != l && left_of(*f)) ls.add(*f++);
+        if (f == l) break;
+        // *f belongs right; find a left one from the back.
+        --l;
+        while (f != l && !left_of(*l)) rs.add(*l--);
+        if (f == l) {
+          rs.add(*f);
+          break;
+        }
+        std::swap(*f, *l);
+        ls.add(*f++);
+        rs.add(*l);
+      }
+      const auto left = static_cast<std::uint32_t>(f - b);
       if (left > 0 && left < r.count) {
         ++stats_.splits;
-        stack_.push_back({r.first + left, r.count - left});
-        stack_.push_back({r.first, left});
+        stack_.push_back(make(r.first + left, r.count - left, rs));
+        stack_.push_back(make(r.first, left, ls));
         continue;
       }
     }
@@ -190,50 +231,79 @@ const FrontierStats& FrontierProcessor::process(PlannerMap& map, const FrontierF
   clusters_.clear();
   candidates_.clear();
 
-  // 1-2. Extract and filter: only the blocks that hold frontier voxels are visited.
+  // 1-2. Extract and filter: only the blocks that hold frontier voxels are visited, and in them
+  // only the set bits of the map's frontier masks (same order as a z, y, x scan of the block).
+  // Collected voxels are marked pending in the scratch bits.
+  const std::uint64_t* fbits = map.frontier_bits();
+  std::uint64_t* pend = map.scratch_bits();
   for (std::size_t k = 0; k < map.frontier_block_count(); ++k) {
+    const std::uint32_t b = map.frontier_block(k);
     int lo[3], hi[3];
-    map.block_bounds(map.frontier_block(k), lo, hi);
-    for (int z = lo[2]; z < hi[2]; ++z)
-      for (int y = lo[1]; y < hi[1]; ++y)
-        for (int x = lo[0]; x < hi[0]; ++x) {
-          const std::uint32_t i = g.index(x, y, z);
-          if (!map.is_frontier(i)) continue;
-          if (filters.filtered(g.center(x, y, z))) {
-            ++stats_.filtered;
-            continue;
-          }
-          if (!collected_.push_back(i)) {
-            ++stats_.overflowed;
-            continue;
-          }
-          map.set_mark(i, true);
+    map.block_bounds(b, lo, hi);
+    for (int lz = 0; lz < 8; ++lz) {
+      std::uint64_t w = fbits[b * 8 + static_cast<std::uint32_t>(lz)];
+      while (w) {
+        const int bit = __builtin_ctzll(w);
+        w &= w - 1;
+        const int x = lo[0] + (bit & 7), y = lo[1] + (bit >> 3), z = lo[2] + lz;
+        if (filters.filtered(g.center(x, y, z))) {
+          ++stats_.filtered;
+          continue;
         }
+        if (!collected_.push_back({g.index(x, y, z), static_cast<std::int16_t>(x), static_cast<std::int16_t>(y),
+                                   static_cast<std::int16_t>(z)})) {
+          ++stats_.overflowed;
+          continue;
+        }
+        pend[b * 8 + static_cast<std::uint32_t>(lz)] |= std::uint64_t{1} << bit;
+      }
+    }
   }
   stats_.frontier_voxels = static_cast<std::uint32_t>(collected_.size());
 
-  // 6. Cluster: 26-connected components among the collected (marked) voxels, breadth first; the
-  // BFS queue is the output array itself. Marks are cleared as voxels join a component.
-  for (std::uint32_t seed : collected_) {
-    if (!map.marked(seed)) continue;
+  // 6. Cluster: 26-connected components among the collected (pending) voxels, breadth first; the
+  // BFS queue is the output array itself. Pending bits are cleared as voxels join a component.
+  // Neighbours are visited in (dz, dy, dx) order; the three x-neighbours of a row come from one
+  // mask row (and the adjacent block's edge bit at a block boundary).
+  const int bnx = map.blocks_x(), bny = map.blocks_y();
+  auto word = [&](int x, int y, int z) -> std::uint64_t& {
+    return pend[(static_cast<std::uint32_t>((x >> 3) + bnx * ((y >> 3) + bny * (z >> 3))) << 3) +
+                static_cast<std::uint32_t>(z & 7)];
+  };
+  auto bit_of = [](int x, int y) { return std::uint64_t{1} << ((y & 7) << 3 | (x & 7)); };
+  for (const FrontierVoxel& seed : collected_) {
+    std::uint64_t& sw = word(seed.x, seed.y, seed.z);
+    if (!(sw & bit_of(seed.x, seed.y))) continue;
     const auto first = static_cast<std::uint32_t>(order_.size());
-    map.set_mark(seed, false);
-    int sx, sy, sz;
-    g.coords(seed, &sx, &sy, &sz);
-    order_.push_back({seed, static_cast<std::int16_t>(sx), static_cast<std::int16_t>(sy), static_cast<std::int16_t>(sz)});
+    sw &= ~bit_of(seed.x, seed.y);
+    order_.push_back(seed);
     for (std::size_t head = first; head < order_.size(); ++head) {
       const int x = order_[head].x, y = order_[head].y, z = order_[head].z;
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            if (!g.in_bounds(x + dx, y + dy, z + dz)) continue;
-            const std::uint32_t j = g.index(x + dx, y + dy, z + dz);
-            if (!map.marked(j)) continue;
-            map.set_mark(j, false);
+      const int xl = x & 7;
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int zz = z + dz;
+        if (zz < 0 || zz >= g.nz) continue;
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int yy = y + dy;
+          if (yy < 0 || yy >= g.ny) continue;
+          // win bit j is voxel x' = (x & ~7) + j - 1, j = 0..9.
+          const int shift = (yy & 7) << 3;
+          std::uint64_t& w = word(x, yy, zz);
+          std::uint32_t win = static_cast<std::uint32_t>((w >> shift) & 0xFF) << 1;
+          if (xl == 0 && x > 0) win |= static_cast<std::uint32_t>((word(x - 1, yy, zz) >> (shift + 7)) & 1);
+          if (xl == 7 && x + 1 < g.nx) win |= static_cast<std::uint32_t>(word(x + 1, yy, zz) >> shift & 1) << 9;
+          std::uint32_t m = (win >> xl) & 7;
+          while (m) {
+            const int t = __builtin_ctz(m);
+            m &= m - 1;
+            const int xx = x - 1 + t;
+            word(xx, yy, zz) &= ~bit_of(xx, yy);
             // Cannot overflow: order_ and collected_ have the same capacity.
-            order_.push_back({j, static_cast<std::int16_t>(x + dx), static_cast<std::int16_t>(y + dy),
-                              static_cast<std::int16_t>(z + dz)});
+            order_.push_back({g.index(xx, yy, zz), static_cast<std::int16_t>(xx), static_cast<std::int16_t>(yy),
+                              static_cast<std::int16_t>(zz)});
           }
+        }
+      }
     }
     ++stats_.components;
     split_and_emit(map, first, static_cast<std::uint32_t>(order_.size()) - first);

@@ -224,6 +224,7 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
   if (config_.selection == GoalSelection::kTsp || config_.selection == GoalSelection::kTetherTsp) {
     TspBudget budget;
     budget.max_kicks = config_.tsp_kicks;
+    budget.warm_kicks = config_.tsp_warm_kicks;
     budget.seed = cycle_index_;
     TspWarmStart warm;
     warm.ids = node_id_.data();

@@ -80,6 +80,8 @@ void PlannerMap::plan(rt::MemoryPlan& plan, const MapLimits& l) {
   plan.add<std::uint16_t>("map.block_size", blocks);
   plan.add<std::uint16_t>("map.block_free", blocks);
   plan.add<std::uint16_t>("map.block_xi", blocks);
+  plan.add<std::uint64_t>("map.frontier_bits", blocks * 8);
+  plan.add<std::uint64_t>("map.scratch_bits", blocks * 8);
 }
 
 bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
@@ -104,6 +106,8 @@ bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
   block_size_ = carver.take<std::uint16_t>("map.block_size", blocks);
   block_count_[0] = carver.take<std::uint16_t>("map.block_free", blocks);
   block_count_[1] = carver.take<std::uint16_t>("map.block_xi", blocks);
+  frontier_bits_ = carver.take<std::uint64_t>("map.frontier_bits", blocks * 8);
+  scratch_bits_ = carver.take<std::uint64_t>("map.scratch_bits", blocks * 8);
   if (!carver.ok()) return false;
   active_blocks_.init(active, blocks);
 
@@ -139,6 +143,8 @@ void PlannerMap::reset() {
     block_size_[b] = static_cast<std::uint16_t>((hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]));
     block_frontiers_[b] = 0;
   }
+  std::memset(frontier_bits_, 0, blocks * 8 * sizeof(std::uint64_t));
+  std::memset(scratch_bits_, 0, blocks * 8 * sizeof(std::uint64_t));
   active_blocks_.clear();
   stats_ = MapStats{};
 }
@@ -177,6 +183,7 @@ void PlannerMap::set_frontier(std::uint32_t i, int x, int y, int z, bool f) {
   const bool was = (cell_[i] & kFrontierBit) != 0;
   if (was == f) return;
   const std::uint32_t b = block_of(x, y, z);
+  frontier_bits_[b * 8 + static_cast<std::uint32_t>(z & 7)] ^= std::uint64_t{1} << ((y & 7) << 3 | (x & 7));
   if (f) {
     cell_[i] = static_cast<std::uint8_t>(cell_[i] | kFrontierBit);
     ++stats_.frontier_voxels;

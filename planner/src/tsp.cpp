@@ -647,7 +647,15 @@ TspResult Engine<T>::run(bool open, int s, int e, const TspWarmStart& warm, std:
   } else if (method_ == Method::kNn2Opt) {
     stop = TspStop::kConverged;
   } else {
-    const std::int32_t max_kicks = std::max<std::int32_t>(budget_.max_kicks, 0);
+    std::int32_t max_kicks = std::max<std::int32_t>(budget_.max_kicks, 0);
+    if (budget_.warm_kicks >= 0 && r.warm_kept > 0) {
+      // Warm: the share of the budget that the new nodes call for (integer arithmetic, rounded up).
+      const std::int64_t placed = r.warm_kept + r.warm_inserted;
+      const std::int64_t base = std::min(budget_.warm_kicks, max_kicks);
+      const std::int64_t extra = (static_cast<std::int64_t>(max_kicks - base) * r.warm_inserted + placed - 1) / placed;
+      max_kicks = static_cast<std::int32_t>(std::min<std::int64_t>(max_kicks, base + extra));
+    }
+    r.kick_budget = max_kicks;
     const std::int32_t every = std::max<std::int32_t>(budget_.deadline_every, 1);
     std::int32_t stall = 0;
     for (;;) {

@@ -11,8 +11,10 @@
 // viewpoint_search_radius are kept aside (returned with has_viewpoint = false) and retried every
 // cycle, never silently dropped.
 //
-// Time: O(frontier blocks * 512 + frontier voxels * 26) for extraction and clustering, plus
-// O(clusters * (radius / res)³) for viewpoints. Memory: ~16 bytes per frontier voxel of capacity.
+// Time: O(frontier blocks * 8 + frontier voxels * 9) for extraction and clustering (the map keeps
+// the frontier flags as per-block bit masks: extraction visits set bits only, and clustering
+// tests three x-neighbours with one mask row), plus O(clusters * (radius / res)³) for viewpoints.
+// Memory: ~24 bytes per frontier voxel of capacity.
 // The frontier set is global and persistent in the map, so clusters exist whether or not the drone
 // moves (FUEL's "no clusters when the drone is still").
 #pragma once
@@ -98,7 +100,7 @@ class FrontierProcessor {
   bool init(rt::Carver& carver, const FrontierLimits& l);
 
   // One pass of extract → filter → cluster → represent. The map is non-const only for its scratch
-  // mark bits, which are all clear again on return.
+  // bits, which are all clear again on return.
   const FrontierStats& process(PlannerMap& map, const FrontierFilters& filters);
 
   std::span<const Cluster> clusters() const { return clusters_.span(); }
@@ -113,12 +115,14 @@ class FrontierProcessor {
   void finish_cluster(PlannerMap& map, Cluster& c);
 
   FrontierLimits limits_{};
-  rt::BoundedVector<std::uint32_t> collected_;
+  rt::BoundedVector<FrontierVoxel> collected_;
   rt::BoundedVector<FrontierVoxel> order_;  // collected voxels grouped by cluster
   rt::BoundedVector<Cluster> clusters_;
   rt::BoundedVector<Cluster> candidates_;   // before the capacity cut
   struct Range {
     std::uint32_t first, count;
+    int lo[3], hi[3];      // voxel bounds of the range
+    std::int64_t sum[3];   // and the sum of its coordinates
   };
   rt::BoundedVector<Range> stack_;
   FrontierStats stats_{};

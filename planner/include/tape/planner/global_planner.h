@@ -41,6 +41,9 @@ struct GlobalConfig {
   double tether_margin = 0.0;    // viewpoints farther than (1 − margin) · l_max from home are out of reach
   double tether_weight = 1.0;    // kTetherTsp: metres of cost per metre of extra tether
   std::int32_t tsp_kicks = 500;  // the TSP's deterministic work budget per cycle (~2 ms, tsp.h)
+  // … when the tour is warm-started from the last cycle's: this many, plus the share of tsp_kicks
+  // that the new viewpoints call for (TspBudget::warm_kicks); −1: tsp_kicks every cycle.
+  std::int32_t tsp_warm_kicks = 100;
   int revalidate_budget = 64;    // roadmap edges re-checked per cycle after Ξ^E losses
   // An idle cycle — no map change applied, no goal set aside or back, the drone within
   // idle_move metres of where the tour was last solved — keeps the last tour (O(1)): the map
@@ -48,6 +51,13 @@ struct GlobalConfig {
   // same goal. At least every max_idle_cycles cycles the tour is solved again anyway.
   double idle_move = 0.5;
   int max_idle_cycles = 10;
+
+  // The defaults before the global cycle's speed-up (bench_global --compare measures against it).
+  static GlobalConfig legacy() {
+    GlobalConfig c;
+    c.tsp_warm_kicks = -1;
+    return c;
+  }
 };
 
 enum class GlobalPhase : int { kMap = 0, kFrontier = 1, kCosts = 2, kTsp = 3 };

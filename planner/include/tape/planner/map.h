@@ -17,8 +17,9 @@
 // O(length / resolution) and skip 8³ blocks that are wholly free in the view in one step;
 // triangle checks are a fan of segments, O(area / resolution²).
 //
-// Memory: 3 bytes per voxel (state byte + 16-bit ball count) + 18 bytes per 8³ block, carved from
-// the memory plan. A 100 × 60 × 40 m volume at 0.25 m is 15.4 M voxels: 46 MB.
+// Memory: 3 bytes per voxel (state byte + 16-bit ball count) + 146 bytes per 8³ block (counts,
+// and the frontier and scratch bits), carved from the memory plan. A 100 × 60 × 40 m volume at
+// 0.25 m is 15.4 M voxels: 50 MB.
 #pragma once
 
 #include <cstddef>
@@ -139,7 +140,22 @@ class PlannerMap {
   std::uint32_t frontier_block(std::size_t k) const { return active_blocks_[k]; }
   void block_bounds(std::uint32_t block, int lo[3], int hi[3]) const;
 
-  // Scratch mark bit for searches that visit voxels (clustering); callers clear what they set.
+  // The frontier flags again as bits, per 8³ block: 8 words per block, word z & 7, bit
+  // (y & 7) * 8 + (x & 7), so that a block's frontier voxels are found without visiting the others
+  // (count trailing zeros). frontier_bits() + 8 * block is that block's first word.
+  const std::uint64_t* frontier_bits() const { return frontier_bits_; }
+  // Scratch bits in the same layout (clustering marks its pending voxels there); callers clear
+  // what they set.
+  std::uint64_t* scratch_bits() { return scratch_bits_; }
+  // The 8³ block that holds voxel (x, y, z) (in V), and the block grid's dimensions.
+  std::uint32_t block_of(int x, int y, int z) const {
+    return static_cast<std::uint32_t>((x >> kBlockShift) +
+                                      bnx_ * ((y >> kBlockShift) + bny_ * (z >> kBlockShift)));
+  }
+  int blocks_x() const { return bnx_; }
+  int blocks_y() const { return bny_; }
+
+  // Scratch mark bit for searches that visit voxels; callers clear what they set.
   bool marked(std::uint32_t i) const { return (cell_[i] & kMarkBit) != 0; }
   void set_mark(std::uint32_t i, bool m) {
     cell_[i] = static_cast<std::uint8_t>(m ? (cell_[i] | kMarkBit) : (cell_[i] & ~kMarkBit));
@@ -190,10 +206,6 @@ class PlannerMap {
   void xi_changed(int x, int y, int z, std::uint32_t j, bool xi);
   void refresh_frontier(std::uint32_t i, int x, int y, int z);
   void set_frontier(std::uint32_t i, int x, int y, int z, bool f);
-  std::uint32_t block_of(int x, int y, int z) const {
-    return static_cast<std::uint32_t>((x >> kBlockShift) +
-                                      bnx_ * ((y >> kBlockShift) + bny_ * (z >> kBlockShift)));
-  }
 
   MapLimits limits_{};
   GridGeometry grid_{};
@@ -205,6 +217,8 @@ class PlannerMap {
   std::uint16_t* block_size_ = nullptr;
   std::uint16_t* block_count_[2] = {nullptr, nullptr};
   std::uint32_t* block_slot_ = nullptr;  // position in active_blocks_, or UINT32_MAX
+  std::uint64_t* frontier_bits_ = nullptr;  // 8 words per block (see frontier_bits())
+  std::uint64_t* scratch_bits_ = nullptr;
   rt::BoundedVector<std::uint32_t> active_blocks_;
   int bnx_ = 0, bny_ = 0, bnz_ = 0;
   std::int16_t ball_[kMaxBallOffsets][3]{};

@@ -76,6 +76,12 @@ struct TspBudget {
   // 0: the first local optimum only. A kick costs about 3 µs here (x86-64, n ≤ 280, any n: the
   // repair is local); 500 kicks reach a mean gap of 0.07 % on TSPLIB (planner/README.md).
   std::int32_t max_kicks = 500;
+  // With a warm start (TspWarmStart::order), the kicks scale with how much of the start tour is
+  // new: warm_kicks + (max_kicks − warm_kicks) × (nodes inserted) / (nodes placed), at most
+  // max_kicks. A warm tour is the last cycle's optimised tour, so a cycle in which little changed
+  // needs little more search: with 5 of 100 viewpoints replaced, ¼ of the kicks come within
+  // 0.05 % of a cold solve with all of them (planner/README.md). −1: max_kicks, warm or not.
+  std::int32_t warm_kicks = -1;
   // Stop (kConverged) after this many kicks in a row that did not shorten the tour; 0: never.
   std::int32_t stall_kicks = 0;
   // Hard cap on move evaluations over the whole solve, the deterministic bound on the local
@@ -105,6 +111,7 @@ struct TspResult {
   double length = 0.0;          // open: the path start→end; closed: the tour with its closing edge
   double initial_length = 0.0;  // of the start tour, before any local search (same convention)
   std::int32_t kicks = 0;         // kicks made
+  std::int32_t kick_budget = 0;   // kicks allowed (max_kicks, or the warm-start share of it)
   std::int32_t improvements = 0;  // kicks after which the tour was shorter
   std::int64_t moves = 0;         // improving local-search moves applied
   std::int64_t evaluations = 0;   // candidate moves evaluated (the work counter)
