@@ -22,9 +22,14 @@ struct Frontiers {
   }
 };
 
-std::size_t marked_count(const PlannerMap& m) {
+// Scratch marks left set: the voxel mark bits and the per-block scratch masks clustering uses.
+std::size_t marked_count(PlannerMap& m) {
   std::size_t n = 0;
   for (std::uint32_t i = 0; i < m.grid().voxel_count(); ++i) n += m.marked(i);
+  const auto& g = m.grid();
+  const std::size_t words = static_cast<std::size_t>(m.blocks_x()) * static_cast<std::size_t>(m.blocks_y()) *
+                            static_cast<std::size_t>((g.nz + 7) >> 3) * 8;
+  for (std::size_t w = 0; w < words; ++w) n += static_cast<std::size_t>(__builtin_popcountll(m.scratch_bits()[w]));
   return n;
 }
 

@@ -74,6 +74,17 @@ void expect_matches_reference(const PlannerMap& m) {
           if (m.is_frontier(m.grid().index(x, y, z))) from_blocks.insert(m.grid().index(x, y, z));
   }
   EXPECT_EQ(from_blocks.size(), fr) << "every frontier voxel is in a listed block";
+  // The per-block frontier masks hold the same flags.
+  std::size_t bad_bits = 0;
+  const auto& g = m.grid();
+  for (int z = 0; z < g.nz; ++z)
+    for (int y = 0; y < g.ny; ++y)
+      for (int x = 0; x < g.nx; ++x) {
+        const std::uint64_t w = m.frontier_bits()[m.block_of(x, y, z) * 8 + static_cast<std::uint32_t>(z & 7)];
+        const bool bit = (w >> ((y & 7) * 8 + (x & 7))) & 1;
+        bad_bits += bit != m.is_frontier(g.index(x, y, z));
+      }
+  EXPECT_EQ(bad_bits, 0u);
 }
 
 }  // namespace

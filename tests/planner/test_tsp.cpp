@@ -467,7 +467,7 @@ TEST(Tsp, WarmStartReachesColdQualityWithLessWork) {
   Solvers sv;
   const int n = 100;
   const TspBudget full;  // the default budget
-  double warm_q = 0, cold_full = 0, warm_e = 0, cold_e = 0, warm_0 = 0, cold_0 = 0;
+  double warm_q = 0, cold_full = 0, warm_e = 0, cold_e = 0, warm_0 = 0, cold_0 = 0, warm_w = 0;
   std::int64_t warm_q_work = 0, cold_full_work = 0;
   auto matrix = [](const std::vector<double>& p, int m) {
     std::vector<double> c(static_cast<std::size_t>(m) * m);
@@ -521,7 +521,23 @@ TEST(Tsp, WarmStartReachesColdQualityWithLessWork) {
     cold_e += solve({}, full.max_kicks / 8).length;
     warm_0 += solve(warm, 0).length;
     cold_0 += solve({}, 0).length;
+    // The global cycle's budget (GlobalConfig::tsp_warm_kicks): warm_kicks plus the share of
+    // max_kicks that the new nodes call for, rounded up; a cold solve gets max_kicks.
+    {
+      TspBudget wb = b;
+      wb.warm_kicks = full.max_kicks / 5;
+      const TspResult ws = sv.tsp.solve_open(c1.data(), n, 0, 1, warm, wb, o.data());
+      check_open(ws, c1, n, 0, 1, o);
+      const int placed = ws.warm_kept + ws.warm_inserted;
+      const int expect = wb.warm_kicks + ((full.max_kicks - wb.warm_kicks) * ws.warm_inserted + placed - 1) / placed;
+      EXPECT_EQ(ws.kick_budget, std::min(expect, full.max_kicks));
+      EXPECT_EQ(ws.kicks, ws.kick_budget);
+      warm_w += ws.length;
+      const TspResult cs = sv.tsp.solve_open(c1.data(), n, 0, 1, {}, wb, o.data());
+      EXPECT_EQ(cs.kick_budget, full.max_kicks);
+    }
   }
+  EXPECT_LE(warm_w, cold_full * 1.0015) << "warm, warm_kicks budget " << warm_w << " vs cold, full budget " << cold_full;
   EXPECT_LE(warm_q, cold_full * 1.0015) << "warm, 1/4 budget " << warm_q << " vs cold, full budget " << cold_full;
   EXPECT_LT(warm_q_work * 3, cold_full_work) << warm_q_work << " vs " << cold_full_work << " evaluations";
   EXPECT_LT(warm_e, cold_e) << "at 1/8 budget: warm " << warm_e << " vs cold " << cold_e;
