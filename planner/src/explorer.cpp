@@ -91,6 +91,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   lc.k3 = config.k3;
   lc.k4 = config.k4;
   lc.options = traits(config.kind).options;
+  lc.retrace_home = config.retrace_home;
   local_.set_config(lc);
   tether_.reset(home);
   path_.clear();
@@ -232,7 +233,8 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
   if (active && (need_plan_ || map_changed_ || blocked || finished || plan_age_ >= config_.max_plan_age_cycles)) {
     const bool rth = state_ == MissionState::kReturnHome;
     const Vec3 target = rth ? home_ : goal_;
-    const LocalPlan& lp = local_.plan(map_, tether_, pos, target, rth, config_.seed ^ (diag_.local_cycles << 20));
+    const LocalPlan& lp = local_.plan(map_, tether_, pos, target, rth, config_.seed ^ (diag_.local_cycles << 20),
+                                      global_.roadmap().nodes());
     ++diag_.replans;
     out_.replanned = true;
     need_plan_ = false;

@@ -27,6 +27,7 @@ const char* to_string(PathOption o) {
 void LocalPlanner::plan(rt::MemoryPlan& plan, const LocalLimits& l) {
   RrtRope::plan(plan, l.rrt);
   for (int k = 0; k < kBuffers; ++k) plan.add<Vec3>(kBufferNames[k], l.max_path_points);
+  plan.add<Vec3>("local.retrace", l.max_retrace_points);
   TetherModel::plan(plan, l.tether);  // predictions
   TetherModel::plan(plan, l.tether);  // tether shortcut
 }
@@ -41,6 +42,9 @@ bool LocalPlanner::init(rt::Carver& c, const LocalLimits& l) {
     if (!mem) return false;
     buffers[k]->init(mem, l.max_path_points);
   }
+  Vec3* rmem = c.take<Vec3>("local.retrace", l.max_retrace_points);
+  if (!rmem) return false;
+  retrace_.init(rmem, l.max_retrace_points);
   // The scratch models fly whole paths: no sliding per sub-step (settled once at the end) and
   // longer sub-steps; the sweeps between them are still checked whole.
   TetherConfig fast;
@@ -96,8 +100,32 @@ void LocalPlanner::score(const PlannerMap& map, const TetherModel& tether, PathO
   if (!pr.ok) s.ok = false;
 }
 
+bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, const Vec3& home,
+                                 std::span<const Vec3> flight, std::uint64_t seed, Path& out) {
+  retrace_.clear();
+  retrace_.push_back(current);
+  // Back along the breadcrumbs (the last one is at most a breadcrumb spacing of flight away).
+  for (std::size_t i = flight.size(); i-- > 0;) {
+    const Vec3& q = flight[i];
+    if ((q - retrace_.back()).norm() < 1e-9) continue;
+    if (!map.xi().segment_free(retrace_.back(), q)) {
+      // Ξ^E lost voxels along this chord since it was flown: bridged by a short query.
+      if (!rope_query(map, retrace_.back(), q, seed, (static_cast<std::uint64_t>(PathOption::kCPGt) << 32) + 0x100000 + i, piece_) ||
+          !append(retrace_, piece_.span()))
+        return false;
+      continue;
+    }
+    if (!retrace_.push_back(q)) return false;
+  }
+  if ((retrace_.back() - home).norm() > 1e-9 &&
+      (!map.xi().segment_free(retrace_.back(), home) || !retrace_.push_back(home)))
+    return false;
+  return tether_shortcut(map.xi(), retrace_.span(), shortcut_model_, out).ok;
+}
+
 const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& tether, const Vec3& current,
-                                    const Vec3& goal, bool rth, std::uint64_t seed) {
+                                    const Vec3& goal, bool rth, std::uint64_t seed,
+                                    std::span<const Vec3> flight) {
   result_ = LocalPlan{};
   for (Path& p : paths_) p.clear();
   const Vec3& home = tether.home();
@@ -155,7 +183,13 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
       }
       if (ok && append(chain_, tau2_.span())) {
         rope_shortcut(map.xi(), chain_.span(), paths_[static_cast<int>(PathOption::kCPG)], rope_scratch_, config_.rope);
-        tether_shortcut(map.xi(), chain_.span(), shortcut_model_, paths_[static_cast<int>(PathOption::kCPGt)]);
+        if (!rth || flight.empty() || !config_.retrace_home)
+          tether_shortcut(map.xi(), chain_.span(), shortcut_model_, paths_[static_cast<int>(PathOption::kCPGt)]);
+      }
+      if (rth && !flight.empty() && config_.retrace_home &&
+          !build_retrace(map, current, home, flight, seed, paths_[static_cast<int>(PathOption::kCPGt)])) {
+        paths_[static_cast<int>(PathOption::kCPGt)].clear();
+        ++result_.retrace_failures;
       }
     }
     for (int o = 0; o < kPathOptions; ++o) {

@@ -73,6 +73,7 @@ struct ExplorerConfig {
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
   rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
   int max_idle_global_cycles = 10;   // GlobalConfig::max_idle_cycles (0: solve every cycle)
+  bool retrace_home = true;          // LocalConfig::retrace_home
   FrontierFilters filters;
 };
 

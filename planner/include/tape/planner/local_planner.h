@@ -16,6 +16,13 @@
 // obstacle corners, outside Ξ^E: each is replaced by the nearest Ξ^E point before it is used as a
 // path-segment end.
 //
+// On the way home T^t_CPG is not assembled through the contacts: their Ξ^E stand-ins can fall on
+// the far side of thin rock, and its prediction then stays wrapped. It is the tether shortcut of
+// the flown path reversed (the drone, the breadcrumbs back to home): homotopic to the flight
+// reversed by construction, so drone and tether come home together, and taut (about the length of
+// the tether). A breadcrumb chord no longer in Ξ^E is bridged by RRT-Rope; if that fails, or the
+// shortcut does, the option is not built (counted in retrace_failures).
+//
 // Pure and deterministic: RRT randomness from rt::Rng(seed, option) streams. Memory: fixed path
 // buffers from the plan. Time: up to 4 + contacts RRT-Rope queries, 2 rope shortcuts, 2 tether
 // shortcuts and 5 tether predictions per call; each bounded by its own limits.
@@ -39,6 +46,7 @@ const char* to_string(PathOption o);
 
 struct LocalLimits {
   std::size_t max_path_points = 2048;  // per option (and per assembly buffer)
+  std::size_t max_retrace_points = 4098;  // the flight reversed (breadcrumbs + the drone + home)
   RrtLimits rrt;
   TetherLimits tether;                 // of the scratch models (predictions, tether shortcut)
 };
@@ -46,6 +54,7 @@ struct LocalLimits {
 struct LocalConfig {
   double k1 = 1.0, k2 = 7.0, k3 = 1.0, k4 = 10.0;  // the paper's comparison setting
   bool options = true;       // false: T_G only (the baselines without the local planner)
+  bool retrace_home = true;  // on the way home T^t_CPG from the flight reversed (false: through the contacts)
   double snap_radius = 2.0;  // metres: a contact point's stand-in in Ξ^E must be this close
   RrtConfig rrt;
   RopeConfig rope;
@@ -72,6 +81,7 @@ struct LocalPlan {
   std::uint32_t rrt_failures = 0;
   std::uint32_t snap_failures = 0;  // contact points without a Ξ^E stand-in: T_CPG not built
   std::uint32_t predictions_shared = 0;  // options identical to an earlier one: its score reused
+  std::uint32_t retrace_failures = 0;    // on the way home: the reversed flight could not be used
 };
 
 class LocalPlanner {
@@ -83,8 +93,11 @@ class LocalPlanner {
 
   // Plans from `current` to `goal` (rth: the goal is home). `tether` is the model of the tether
   // flown so far (its home is CP_1). The chosen path starts at `current` and ends at `goal`.
+  // `flight`: breadcrumbs of the flown path in flight order, home first (Roadmap::nodes()); on
+  // the way home T^t_CPG is the tether shortcut of the flight reversed (see the file comment).
   const LocalPlan& plan(const PlannerMap& map, const TetherModel& tether, const Vec3& current,
-                        const Vec3& goal, bool rth, std::uint64_t seed);
+                        const Vec3& goal, bool rth, std::uint64_t seed,
+                        std::span<const Vec3> flight = {});
 
   std::span<const Vec3> path() const { return paths_[static_cast<int>(result_.chosen)].span(); }
   std::span<const Vec3> option_path(PathOption o) const { return paths_[static_cast<int>(o)].span(); }
@@ -96,11 +109,13 @@ class LocalPlanner {
   bool append(Path& dst, std::span<const Vec3> src);
   void score(const PlannerMap& map, const TetherModel& tether, PathOption o);
   bool snap(const PlannerMap& map, const Vec3& p, Vec3* out) const;
+  bool build_retrace(const PlannerMap& map, const Vec3& current, const Vec3& home,
+                     std::span<const Vec3> flight, std::uint64_t seed, Path& out);
 
   LocalLimits limits_{};
   LocalConfig config_{};
   Path paths_[kPathOptions];
-  Path tau1_, tau2_, chain_, piece_, assembled_, rope_scratch_, predict_path_;
+  Path tau1_, tau2_, chain_, piece_, assembled_, rope_scratch_, predict_path_, retrace_;
   RrtRope rrt_;
   TetherModel scratch_;
   TetherModel shortcut_model_;

@@ -97,6 +97,8 @@ class Roadmap {
   std::size_t path_to_home(Vec3* out, std::size_t cap) const;
 
   std::size_t node_count() const { return n_nodes_; }
+  // The breadcrumbs in the order they were flown (home first).
+  std::span<const Vec3> nodes() const { return {pos_, n_nodes_}; }
   const Vec3& node(std::size_t i) const { return pos_[i]; }
   int degree(std::size_t i) const { return deg_[i]; }
   std::uint32_t neighbour(std::size_t i, int k) const { return nbr_[i * stride_ + static_cast<std::size_t>(k)]; }
