@@ -232,6 +232,9 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
   const bool active = state_ == MissionState::kExplore ? have_goal_ : state_ == MissionState::kReturnHome;
   if (active && (need_plan_ || map_changed_ || blocked || finished || plan_age_ >= config_.max_plan_age_cycles)) {
     const bool rth = state_ == MissionState::kReturnHome;
+    // The path being flown, from here, if only the map or its age asked for this replan.
+    const bool may_keep = !need_plan_ && !blocked && !finished && config_.keep_margin > 0.0 && path_next_ >= 1 &&
+                          path_next_ < path_.size();
     const Vec3 target = rth ? home_ : goal_;
     const LocalPlan& lp = local_.plan(map_, tether_, pos, target, rth, config_.seed ^ (diag_.local_cycles << 20),
                                       global_.roadmap().nodes());
@@ -240,7 +243,17 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
     need_plan_ = false;
     map_changed_ = false;
     plan_age_ = 0;
-    if (lp.ok) {
+    bool keep = false;
+    if (lp.ok && may_keep) {
+      const double best = lp.options[static_cast<int>(lp.chosen)].f;
+      path_[path_next_ - 1] = pos;  // (already passed: the rest of the path starts here)
+      const std::span<const Vec3> rest(path_.data() + (path_next_ - 1), path_.size() - (path_next_ - 1));
+      const OptionScore cur = local_.evaluate(map_, tether_, rest);
+      keep = cur.ok && cur.f <= best * (1.0 + config_.keep_margin);
+    }
+    if (keep) {
+      ++diag_.plans_kept;
+    } else if (lp.ok) {
       adopt(local_.path());
       out_.chosen = lp.chosen;
       ++diag_.option_chosen[static_cast<int>(lp.chosen)];

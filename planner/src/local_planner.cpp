@@ -81,11 +81,21 @@ bool LocalPlanner::snap(const PlannerMap& map, const Vec3& p, Vec3* out) const {
 }
 
 void LocalPlanner::score(const PlannerMap& map, const TetherModel& tether, PathOption o) {
-  OptionScore& s = result_.options[static_cast<int>(o)];
-  const Path& p = paths_[static_cast<int>(o)];
+  score_path(map, tether, paths_[static_cast<int>(o)].span(), result_.options[static_cast<int>(o)]);
+}
+
+OptionScore LocalPlanner::evaluate(const PlannerMap& map, const TetherModel& tether, std::span<const Vec3> path) {
+  OptionScore s;
+  s.built = true;
+  score_path(map, tether, path, s);
+  return s;
+}
+
+void LocalPlanner::score_path(const PlannerMap& map, const TetherModel& tether, std::span<const Vec3> p,
+                              OptionScore& s) {
   s.ok = p.size() >= 2;
   if (!s.ok) return;
-  s.cost = path_length(p.span());
+  s.cost = path_length(p);
   // The tether flown along the option, from the current state. The option starts at the drone,
   // so the prediction starts at its second point; coarse steps, swept whole.
   predict_path_.clear();

@@ -70,6 +70,11 @@ struct ExplorerConfig {
   double home_radius = 0.5;     // the mission is done this close to home while returning
   double lookahead = 3.0;       // metres of the path ahead re-checked in Ξ^E every local cycle
   int max_plan_age_cycles = 45; // replan at least this often (local cycles) even if nothing changed
+  // A replan that only the map or the plan's age asked for (same target, the path ahead still
+  // free) keeps the path being flown unless the new plan's f is lower by this fraction: without
+  // it the drone can dither between two routes as scans flicker voxels (measured: stope-narrow
+  // seed 4 flew 1.5 km, alternating every 0.6 s). 0: always take the new plan (the paper).
+  double keep_margin = 0.02;
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
   rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
   int max_idle_global_cycles = 10;   // GlobalConfig::max_idle_cycles (0: solve every cycle)
@@ -92,6 +97,7 @@ struct ExplorerDiagnostics {
   std::uint64_t replans = 0;
   std::uint64_t plan_failures = 0;
   std::uint64_t retrace_fallbacks = 0;
+  std::uint64_t plans_kept = 0;       // replans whose result lost to the path being flown
   std::uint64_t goals_set_aside = 0;   // no path found
   std::uint64_t goals_not_cleared = 0; // reached, but the cluster stayed
   std::uint64_t option_chosen[kPathOptions] = {};

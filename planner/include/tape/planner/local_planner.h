@@ -99,6 +99,10 @@ class LocalPlanner {
                         const Vec3& goal, bool rth, std::uint64_t seed,
                         std::span<const Vec3> flight = {});
 
+  // The decision function (5) of an arbitrary path (path[0] = the drone), e.g. the rest of the
+  // path being flown. One tether prediction; uses the prediction scratch.
+  OptionScore evaluate(const PlannerMap& map, const TetherModel& tether, std::span<const Vec3> path);
+
   std::span<const Vec3> path() const { return paths_[static_cast<int>(result_.chosen)].span(); }
   std::span<const Vec3> option_path(PathOption o) const { return paths_[static_cast<int>(o)].span(); }
   const LocalPlan& result() const { return result_; }
@@ -108,6 +112,7 @@ class LocalPlanner {
                   std::uint64_t stream, Path& out);
   bool append(Path& dst, std::span<const Vec3> src);
   void score(const PlannerMap& map, const TetherModel& tether, PathOption o);
+  void score_path(const PlannerMap& map, const TetherModel& tether, std::span<const Vec3> p, OptionScore& s);
   bool snap(const PlannerMap& map, const Vec3& p, Vec3* out) const;
   bool build_retrace(const PlannerMap& map, const Vec3& current, const Vec3& home,
                      std::span<const Vec3> flight, std::uint64_t seed, Path& out);
