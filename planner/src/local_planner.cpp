@@ -141,6 +141,7 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
   const Vec3& home = tether.home();
   const auto contacts = tether.contacts();  // CP_1 = home … CP_n
   const auto stream = [](PathOption o) { return static_cast<std::uint64_t>(o) << 32; };
+  const bool retrace = rth && !flight.empty() && config_.retrace_home;  // T^t_CPG from the flight reversed
 
   // Alg. 3 line 1.
   OptionScore& g = result_.options[static_cast<int>(PathOption::kG)];
@@ -193,11 +194,10 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
       }
       if (ok && append(chain_, tau2_.span())) {
         rope_shortcut(map.xi(), chain_.span(), paths_[static_cast<int>(PathOption::kCPG)], rope_scratch_, config_.rope);
-        if (!rth || flight.empty() || !config_.retrace_home)
+        if (!retrace)
           tether_shortcut(map.xi(), chain_.span(), shortcut_model_, paths_[static_cast<int>(PathOption::kCPGt)]);
       }
-      if (rth && !flight.empty() && config_.retrace_home &&
-          !build_retrace(map, current, home, flight, seed, paths_[static_cast<int>(PathOption::kCPGt)])) {
+      if (retrace && !build_retrace(map, current, home, flight, seed, paths_[static_cast<int>(PathOption::kCPGt)])) {
         paths_[static_cast<int>(PathOption::kCPGt)].clear();
         ++result_.retrace_failures;
       }

@@ -612,14 +612,18 @@ bool TetherModel::pull_tri(const CollisionSpace& s, const Vec3& a, const Vec3& b
   return s.triangle_free(a, b, c);
 }
 
+void TetherModel::pull_drop(std::size_t i, StepCounts& c) {
+  erase_contact(i);
+  dirty_from_ = std::min(dirty_from_, i);
+  ++c.popped;
+}
+
 void TetherModel::pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget,
                                   StepCounts& c) {
   while (i >= 1 && i < size_ && *budget > 0) {
     if (!pull_tri(s, vertex(i - 1), vertex(i), vertex(i + 1), budget)) return;
-    erase_contact(i);
-    dirty_from_ = std::min(dirty_from_, i);
+    pull_drop(i, c);
     ++stats_.relaxations;
-    ++c.popped;
     --i;
   }
 }
@@ -633,11 +637,9 @@ bool TetherModel::pull_slide(const CollisionSpace& s, std::size_t i, int* budget
   Vec3 q;
   if (config_.pull_release_folds && fold_probe(a, contacts_[i].p, b, 0.5 * res_, &q) && *budget > 1 &&
       s.point_free(q) && pull_tri(s, a, q, b, budget)) {
-    erase_contact(i);
-    dirty_from_ = std::min(dirty_from_, i);
+    pull_drop(i, c);
     ++stats_.removals;
     ++stats_.folds_released;
-    ++c.popped;
     return true;
   }
   const Vec3 targets[3] = {closest_on_segment(contacts_[i].p, a, b), a, b};
@@ -670,10 +672,8 @@ bool TetherModel::pull_slide(const CollisionSpace& s, std::size_t i, int* budget
   }
   // Collapsed onto a neighbour or straightened: drop it if its chord triangle is free.
   if (*budget > 0 && pull_tri(s, a, contacts_[i].p, b, budget)) {
-    erase_contact(i);
-    dirty_from_ = std::min(dirty_from_, i);
+    pull_drop(i, c);
     ++stats_.removals;
-    ++c.popped;
     return true;
   }
   return false;

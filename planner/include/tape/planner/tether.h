@@ -266,6 +266,7 @@ class TetherModel {
   const Vec3& vertex(std::size_t k) const { return k < size_ ? contacts_[k].p : drone_; }
   bool pull_tri(const CollisionSpace& s, const Vec3& a, const Vec3& b, const Vec3& c, int* budget);
   void pull_step(const CollisionSpace& s, const Vec3& target, StepCounts& c);
+  void pull_drop(std::size_t i, StepCounts& c);  // erase vertex i, costs recomputed from there
   void pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
   bool pull_slide(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
   void pull_settle(const CollisionSpace& s, std::uint32_t passes);
