@@ -245,11 +245,11 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
     plan_age_ = 0;
     bool keep = false;
     if (lp.ok && may_keep) {
-      const double best = lp.options[static_cast<int>(lp.chosen)].f;
+      const OptionScore& best = lp.options[static_cast<int>(lp.chosen)];
       path_[path_next_ - 1] = pos;  // (already passed: the rest of the path starts here)
       const std::span<const Vec3> rest(path_.data() + (path_next_ - 1), path_.size() - (path_next_ - 1));
       const OptionScore cur = local_.evaluate(map_, tether_, rest);
-      keep = cur.ok && cur.f <= best * (1.0 + config_.keep_margin);
+      keep = cur.ok && !local_.ranks_before(best, cur, rth, config_.keep_margin);
     }
     if (keep) {
       ++diag_.plans_kept;

@@ -220,17 +220,26 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
     }
   }
 
-  // Line 16: the option with the least f (ties: the earlier option, T_G first).
-  double best = std::numeric_limits<double>::infinity();
+  // Line 16: the option with the least f (ties: the earlier option, T_G first). On the way home
+  // the options predicted to bring the tether home too come first (recovers()).
   for (int o = 0; o < kPathOptions; ++o) {
     const OptionScore& s = result_.options[o];
-    if (s.built && s.ok && s.f < best) {
-      best = s.f;
+    if (s.built && s.ok && (!result_.ok || ranks_before(s, result_.options[static_cast<int>(result_.chosen)], rth))) {
       result_.chosen = static_cast<PathOption>(o);
       result_.ok = true;
     }
   }
   return result_;
+}
+
+bool LocalPlanner::recovers(const OptionScore& s, bool rth) const {
+  return !rth || s.end_length <= config_.rth_recover_length;
+}
+
+bool LocalPlanner::ranks_before(const OptionScore& a, const OptionScore& b, bool rth, double margin) const {
+  const bool ra = recovers(a, rth), rb = recovers(b, rth);
+  if (ra != rb) return ra;
+  return a.f * (1.0 + margin) < b.f;
 }
 
 }  // namespace tape::planner

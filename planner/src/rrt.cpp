@@ -228,10 +228,15 @@ RrtResult RrtRope::plan_path(const CollisionSpace& xi_e, const Vec3& start, cons
     } else {
       // One draw per statement: the order of evaluation of function arguments is unspecified
       // (GCC evaluates them differently on x86-64 and aarch64), which would break determinism.
-      const double x = rng.uniform(bounds.lo.x(), bounds.hi.x());
-      const double y = rng.uniform(bounds.lo.y(), bounds.hi.y());
-      const double z = rng.uniform(bounds.lo.z(), bounds.hi.z());
-      target = Vec3(x, y, z);
+      // Draws in the bounds until one is free (at most free_sample_tries): in a cavity most of
+      // the box is rock, and a step towards rock is mostly blocked, an iteration wasted.
+      for (std::uint32_t k = 0; k < std::max<std::uint32_t>(cfg.free_sample_tries, 1); ++k) {
+        const double x = rng.uniform(bounds.lo.x(), bounds.hi.x());
+        const double y = rng.uniform(bounds.lo.y(), bounds.hi.y());
+        const double z = rng.uniform(bounds.lo.z(), bounds.hi.z());
+        target = Vec3(x, y, z);
+        if (xi_e.point_free(target)) break;
+      }
     }
     // EXTEND tree a one step towards the target.
     const std::int32_t na = nearest(a, target, false);

@@ -60,6 +60,7 @@ void TetherModel::reset(const Vec3& home) {
   max_length_ = 0.0;
   stats_ = TetherStats{};
   cursor_ = 1;
+  rest_space_ = nullptr;
 }
 
 double TetherModel::length() const {
@@ -79,6 +80,8 @@ bool TetherModel::copy_state_from(const TetherModel& other) {
   max_length_ = other.max_length_;
   stats_ = other.stats_;
   cursor_ = other.cursor_;
+  rest_space_ = other.rest_space_;
+  rest_revision_ = other.rest_revision_;
   return true;
 }
 
@@ -612,37 +615,56 @@ bool TetherModel::pull_tri(const CollisionSpace& s, const Vec3& a, const Vec3& b
   return s.triangle_free(a, b, c);
 }
 
+void TetherModel::pull_unrest(std::size_t i) {
+  for (std::size_t k = i > 1 ? i - 1 : 1; k <= i + 1 && k < size_; ++k) contacts_[k].rest = false;
+}
+
+void TetherModel::pull_check_space(const CollisionSpace& s) {
+  if (&s == rest_space_ && s.revision() == rest_revision_) return;
+  for (std::size_t k = 0; k < size_; ++k) contacts_[k].rest = false;
+  rest_space_ = &s;
+  rest_revision_ = s.revision();
+}
+
 void TetherModel::pull_drop(std::size_t i, StepCounts& c) {
+  pull_unrest(i);
   erase_contact(i);
   dirty_from_ = std::min(dirty_from_, i);
   ++c.popped;
 }
 
-void TetherModel::pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget,
-                                  StepCounts& c) {
+std::size_t TetherModel::pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget,
+                                         StepCounts& c) {
   while (i >= 1 && i < size_ && *budget > 0) {
-    if (!pull_tri(s, vertex(i - 1), vertex(i), vertex(i + 1), budget)) return;
+    if (!pull_tri(s, vertex(i - 1), vertex(i), vertex(i + 1), budget)) return i;
     pull_drop(i, c);
     ++stats_.relaxations;
     --i;
   }
+  return 0;
 }
 
-bool TetherModel::pull_slide(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c) {
+bool TetherModel::pull_slide(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c,
+                             bool drop_blocked) {
   if (i < 1 || i >= size_) return false;
+  // Nothing has changed since a slide of this vertex found nothing to do: it would find nothing
+  // again (the drone, never resting, is always the last vertex's neighbour).
+  if (contacts_[i].rest && i + 1 < size_) return false;
   const Vec3 a = vertex(i - 1), b = vertex(i + 1);
   const double eps = 1e-3 * res_;
   // A fold that holds nothing: sliding towards the chord cannot free it (the chord runs back
   // along a leg, and the move grazes the corner the string came round).
   Vec3 q;
-  if (config_.pull_release_folds && fold_probe(a, contacts_[i].p, b, 0.5 * res_, &q) && *budget > 1 &&
-      s.point_free(q) && pull_tri(s, a, q, b, budget)) {
+  const bool fold = config_.pull_release_folds && fold_probe(a, contacts_[i].p, b, 0.5 * res_, &q);
+  const bool fold_untried = fold && *budget <= 1;
+  if (fold && !fold_untried && s.point_free(q) && pull_tri(s, a, q, b, budget)) {
     pull_drop(i, c);
     ++stats_.removals;
     ++stats_.folds_released;
     return true;
   }
   const Vec3 targets[3] = {closest_on_segment(contacts_[i].p, a, b), a, b};
+  const std::uint32_t slid_before = c.slid;
   for (int k = 0; k < 3 && *budget > 0; ++k) {
     const Vec3& t = targets[k];
     const Vec3 x = contacts_[i].p;
@@ -653,28 +675,44 @@ bool TetherModel::pull_slide(const CollisionSpace& s, std::size_t i, int* budget
     auto ok = [&](const Vec3& y) {
       return (k == 1 || pull_tri(s, a, x, y, budget)) && (k == 2 || pull_tri(s, x, b, y, budget));
     };
+    // Halvings until the move is known to pull_precision (at most pull_bisections).
+    const double span = (t - x).norm() / (config_.pull_precision * res_);
+    const int halvings = span > 1.0 ? std::min(static_cast<int>(config_.pull_bisections),
+                                               static_cast<int>(std::ceil(std::log2(span))))
+                                    : 0;
+    // The smallest move first: the triangle to a shorter move lies inside the one to a longer
+    // move (same apex and base point), so if the smallest is blocked the whole move and every
+    // bisection would be, and a vertex resting on its corner costs one check, not halvings + 2.
     double lo = 0.0;
-    if (ok(t)) {
+    const bool resting = halvings > 0 && !ok(x + std::ldexp(1.0, -halvings) * (t - x));
+    if (!resting && ok(t)) {
       lo = 1.0;
-    } else {
+    } else if (!resting && halvings > 0) {
       double hi = 1.0;
-      for (std::uint32_t n = 0; n < config_.pull_bisections && *budget > 0; ++n) {
+      for (int n = 0; n < halvings && *budget > 0; ++n) {
         const double mid = 0.5 * (lo + hi);
         (ok(x + mid * (t - x)) ? lo : hi) = mid;
       }
     }
     if (lo > 0.0) {
       contacts_[i].p = x + lo * (t - x);
+      pull_unrest(i);
       dirty_from_ = std::min(dirty_from_, i);
       ++stats_.slides;
       ++c.slid;
     }
   }
-  // Collapsed onto a neighbour or straightened: drop it if its chord triangle is free.
-  if (*budget > 0 && pull_tri(s, a, contacts_[i].p, b, budget)) {
-    pull_drop(i, c);
-    ++stats_.removals;
-    return true;
+  // Collapsed onto a neighbour or straightened: drop it if its chord triangle is free (not asked
+  // again when nothing moved and the caller has just found it blocked).
+  if (drop_blocked && c.slid == slid_before) return false;
+  if (*budget > 0) {
+    if (pull_tri(s, a, contacts_[i].p, b, budget)) {
+      pull_drop(i, c);
+      ++stats_.removals;
+      return true;
+    }
+    // The whole slide ran and moved nothing: at rest until something near it changes.
+    if (c.slid == slid_before && !fold_untried && i + 1 < size_) contacts_[i].rest = true;
   }
   return false;
 }
@@ -683,15 +721,18 @@ void TetherModel::pull_step(const CollisionSpace& s, const Vec3& target, StepCou
   ++stats_.steps;
   if ((target - drone_).squaredNorm() <= 0.0) return;
   int budget = static_cast<int>(std::max<std::uint32_t>(config_.pull_checks_per_step, 4));
+  pull_check_space(s);
   dirty_from_ = size_;
+  std::size_t blocked = 0;  // the vertex whose drop the relaxation found blocked (0: none)
   if (size_ == 1 && (drone_ - contacts_[0].p).squaredNorm() <= 0.0) {
     drone_ = target;  // leaving home: nothing to keep
   } else {
     const std::size_t before = size_;
     push_contact(drone_);
+    pull_unrest(size_ - 1);
     dirty_from_ = std::min(dirty_from_, size_ - 1);
     drone_ = target;
-    pull_relax_back(s, size_ - 1, &budget, c);
+    blocked = pull_relax_back(s, size_ - 1, &budget, c);
     if (size_ > before) {
       ++stats_.wraps;
       ++c.pushed;
@@ -700,7 +741,8 @@ void TetherModel::pull_step(const CollisionSpace& s, const Vec3& target, StepCou
   // The vertex next to the drone moves most: slid every sub-step; one more by round robin.
   if (size_ > 1 && budget > 0) {
     const std::size_t last = size_ - 1;
-    if (pull_slide(s, last, &budget, c) && last >= 2) pull_relax_back(s, last - 1, &budget, c);
+    if (pull_slide(s, last, &budget, c, blocked == last) && last >= 2)
+      pull_relax_back(s, last - 1, &budget, c);
   }
   if (config_.slide && size_ > 2 && budget > 0) {
     if (cursor_ < 1 || cursor_ + 1 >= size_) cursor_ = 1;  // all but the last vertex
@@ -713,6 +755,7 @@ void TetherModel::pull_step(const CollisionSpace& s, const Vec3& target, StepCou
 
 void TetherModel::pull_settle(const CollisionSpace& s, std::uint32_t passes) {
   StepCounts c;
+  pull_check_space(s);
   const double per_slide = 3.0 * (2.0 + 2.0 * config_.pull_bisections) + 4.0;
   for (std::uint32_t pass = 0; pass < passes && size_ > 1; ++pass) {
     const double before = length();

@@ -9,8 +9,11 @@
 // The map is the world's truth, fully known (every voxel free or occupied, as after a complete
 // exploration: the largest Ξ^E the planner can search); the tether is wound by flying planned
 // paths between random Ξ^E points until it holds --contacts contacts (home included). Then every
-// query plans from the drone's position to a fresh random Ξ^E goal. One thread, the real clock;
-// absolute times on this shared machine are noisy, the percentiles are the figures.
+// query plans from the drone's position to a fresh random Ξ^E goal. One thread; each cycle timed
+// on the real clock (wall) and on the thread's CPU clock (CPU: leaves out the time other processes
+// on a shared machine held the core). The goal is judged on CPU; both are printed.
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -34,6 +37,12 @@ namespace {
 
 double now_us() {
   return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e6 + static_cast<double>(ts.tv_nsec) * 1e-3;
 }
 
 struct Figures {
@@ -147,12 +156,13 @@ int main(int argc, char** argv) {
   }
 
   // The replanning local cycle.
-  std::vector<double> plan_us, follow_us;
+  std::vector<double> plan_us, follow_us, plan_cpu, follow_cpu;
   int ok = 0, options_built = 0;
   for (int q = 0; q < queries; ++q) {
     const Vec3 goal = random_xi();
-    const double t0 = now_us();
+    const double t0 = now_us(), c0 = cpu_us();
     const planner::LocalPlan& lp = local.plan(map, tether, drone, goal, false, seed + 1000 + static_cast<std::uint64_t>(q));
+    plan_cpu.push_back(cpu_us() - c0);
     plan_us.push_back(now_us() - t0);
     ok += lp.ok;
     for (const auto& o : lp.options) options_built += o.built;
@@ -166,23 +176,27 @@ int main(int argc, char** argv) {
   for (int q = 0; q < queries * 10; ++q) {
     const Vec3 step(0.0667 * std::cos(q * 0.05), 0.0667 * std::sin(q * 0.05), 0.0);
     const Vec3 next = map.in_xi_at(p + step) ? Vec3(p + step) : Vec3(p - step);
-    const double t0 = now_us();
+    const double t0 = now_us(), c0 = cpu_us();
     copy.update(map.obstacles(), next);
+    follow_cpu.push_back(cpu_us() - c0);
     follow_us.push_back(now_us() - t0);
     p = next;
   }
-  const Figures fp = figures(plan_us), ff = figures(follow_us);
+  const Figures fp = figures(plan_us), ff = figures(follow_us), cp = figures(plan_cpu), cf = figures(follow_cpu);
   std::printf("world %s (%d x %d x %d voxels at %.2f m), tether %.1f m with %zu contacts after %.0f m of flight\n",
               world_name.c_str(), g.nx, g.ny, g.nz, g.resolution, tether.length(), contacts, flown);
-  std::printf("%-34s %8s %10s %10s %10s\n", "local cycle", "count", "p50 us", "p99 us", "max us");
-  std::printf("%-34s %8d %10.0f %10.0f %10.0f\n", "replan (5 options, Alg. 3)", queries, fp.p50, fp.p99, fp.max);
-  std::printf("%-34s %8d %10.1f %10.1f %10.1f\n", "follow (tether update, 6.7 cm)", queries * 10, ff.p50, ff.p99, ff.max);
-  std::printf("plans found %d/%d, options built %.1f per plan; goal p99 <= 6700 us: %s; max within 3x p99: %s\n", ok,
-              queries, static_cast<double>(options_built) / queries, fp.p99 <= 6700 ? "met" : "NOT met",
-              fp.max <= 3 * fp.p99 ? "yes" : "no");
+  std::printf("%-40s %8s %10s %10s %10s\n", "local cycle", "count", "p50 us", "p99 us", "max us");
+  std::printf("%-40s %8d %10.0f %10.0f %10.0f\n", "replan (5 options, Alg. 3), CPU", queries, cp.p50, cp.p99, cp.max);
+  std::printf("%-40s %8d %10.0f %10.0f %10.0f\n", "replan (5 options, Alg. 3), wall", queries, fp.p50, fp.p99, fp.max);
+  std::printf("%-40s %8d %10.1f %10.1f %10.1f\n", "follow (tether update, 6.7 cm), CPU", queries * 10, cf.p50, cf.p99, cf.max);
+  std::printf("%-40s %8d %10.1f %10.1f %10.1f\n", "follow (tether update, 6.7 cm), wall", queries * 10, ff.p50, ff.p99, ff.max);
+  std::printf("plans found %d/%d, options built %.1f per plan; goal CPU p99 <= 6700 us: %s; max within 3x p99: %s\n", ok,
+              queries, static_cast<double>(options_built) / queries, cp.p99 <= 6700 ? "met" : "NOT met",
+              cp.max <= 3 * cp.p99 ? "yes" : "no");
   if (json)
     std::printf("{\"world\":\"%s\",\"contacts\":%zu,\"queries\":%d,\"plan_p50_us\":%.0f,\"plan_p99_us\":%.0f,\"plan_max_us\":%.0f,"
+                "\"plan_cpu_p50_us\":%.0f,\"plan_cpu_p99_us\":%.0f,\"plan_cpu_max_us\":%.0f,"
                 "\"follow_p50_us\":%.1f,\"follow_p99_us\":%.1f,\"follow_max_us\":%.1f}\n",
-                world_name.c_str(), contacts, queries, fp.p50, fp.p99, fp.max, ff.p50, ff.p99, ff.max);
+                world_name.c_str(), contacts, queries, fp.p50, fp.p99, fp.max, cp.p50, cp.p99, cp.max, ff.p50, ff.p99, ff.max);
   return 0;
 }

@@ -29,3 +29,4 @@ add_test(NAME test_planner_tether_report COMMAND test_planner_tether_reference -
 set_tests_properties(test_planner_tether_report PROPERTIES LABELS slow TIMEOUT 900)
 tape_test(test_planner_path SOURCES test_path.cpp LIBS tape_planner_testworld)
 tape_test(test_planner_tether_map SOURCES test_tether_map.cpp LIBS tape::planner)
+tape_test(test_planner_local SOURCES test_local.cpp LIBS tape::planner)

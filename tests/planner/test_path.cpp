@@ -337,6 +337,46 @@ TEST(Rrt, DefinedFailures) {
   EXPECT_TRUE(res.ok()) << planner::to_string(res.status);
 }
 
+// A cavity is mostly rock: samples drawn until one is free (RrtConfig::free_sample_tries) waste
+// fewer iterations stepping into walls than uniform samples over the bounds. A serpentine tunnel,
+// 2 m wide, through a 40 × 40 × 4 m block that is three quarters rock (the legs at y 0–2, 8–10, …).
+TEST(Rrt, FreeSamplesNeedFewerIterationsInRock) {
+  BoxWorld tunnel(Aabb{Vec3::Zero(), Vec3(40, 40, 4)}, 0.1);
+  tunnel.set_solid_outside(true);
+  for (int k = 0; k < 4; ++k) {  // rock between the legs; the turns alternate ends
+    const double y = 8.0 * k + 2;
+    if (k % 2 == 0)
+      tunnel.add_box(Vec3(0, y, 0), Vec3(38, y + 6, 4));
+    else
+      tunnel.add_box(Vec3(2, y, 0), Vec3(40, y + 6, 4));
+  }
+  test::OwnedRrt r;
+  long it_free = 0, it_uniform = 0;
+  int ok_free = 0, ok_uniform = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    RrtConfig cfg;
+    cfg.max_iterations = 20000;
+    InlinePath<1024> out;
+    rt::Rng g1(seed);
+    planner::RrtResult res = r->plan_path(tunnel, Vec3(1, 1, 2), Vec3(39, 33, 2), g1, out, cfg);
+    ok_free += res.ok();
+    it_free += res.iterations;
+    if (res.ok()) {
+      EXPECT_TRUE(planner::path_free(tunnel, out.span()));
+    }
+    cfg.free_sample_tries = 1;
+    rt::Rng g2(seed);
+    res = r->plan_path(tunnel, Vec3(1, 1, 2), Vec3(39, 33, 2), g2, out, cfg);
+    ok_uniform += res.ok();
+    it_uniform += res.iterations;
+  }
+  EXPECT_EQ(ok_free, 10);
+  EXPECT_GE(ok_free, ok_uniform);
+  std::printf("  serpentine: mean iterations %.0f with free samples, %.0f uniform\n", it_free / 10.0,
+              it_uniform / 10.0);
+  EXPECT_LT(it_free, it_uniform * 3 / 4);
+}
+
 TEST(Rrt, NoHeapAcrossQueries) {
   const BoxWorld w = hall(7, 25, 10);
   test::OwnedRrt r;

@@ -151,3 +151,53 @@ TEST(TetherOnMap, PredictAnOffsetRetraceRoundARoundPillarUnwinds) {
   EXPECT_EQ(f.end_contacts, 1u);
   EXPECT_NEAR(f.end_length, 1.0, 0.05);
 }
+
+namespace {
+
+// Two walls floor to ceiling: A (x 6–7, y 4–8) and B (x 9.5–10.5, y 3–7.5).
+struct TwoWalls : MapFixture {
+  TwoWalls() : MapFixture(tape::test::box_limits(20, 12, 4, 0.25, 0.5)) {
+    fill(Vec3(0, 0, 0), Vec3(20, 12, 4), Occupancy::kOccupied);
+    fill(Vec3(0.3, 0.3, 0.3), Vec3(19.7, 11.7, 3.7), Occupancy::kFree);
+    fill(Vec3(6, 4, 0), Vec3(7, 8, 4), Occupancy::kOccupied);
+    fill(Vec3(9.5, 3, 0), Vec3(10.5, 7.5, 4), Occupancy::kOccupied);
+  }
+};
+
+void hover(TetherModel& t, const CollisionSpace& s, const Vec3& at, int updates) {
+  for (int k = 0; k < updates; ++k) t.update(s, at + Vec3(0.02 * (k % 2), 0, 0));
+}
+
+}  // namespace
+
+// The string pull skips vertices at rest (nothing near them changed since a slide found nothing
+// to do). A map change can free them: when wall A is mapped away, the string must come off it,
+// although wall B, nearer the drone, still holds the string's end.
+TEST(TetherOnMap, VerticesAtRestSlideAgainWhenTheMapChanges) {
+  TwoWalls h;
+  Model m;
+  const Vec3 home(2, 6, 2);
+  m.t.reset(home);
+  const auto& obs = h.map.obstacles();
+  // Over A's top, down its right side, under B, up B's right side.
+  const Vec3 path[] = {Vec3(4, 10, 2), Vec3(8, 10, 2), Vec3(8, 2, 2), Vec3(12, 2, 2), Vec3(12, 6, 2)};
+  Vec3 at = home;
+  for (const Vec3& p : path) {
+    fly(m.t, obs, at, p);
+    at = p;
+  }
+  hover(m.t, obs, at, 400);
+  const double wrapped = m.t.length();
+  auto near_a = [&]() {
+    int n = 0;
+    for (const Contact& c : m.t.contacts()) n += c.p.y() > 7.5 && c.p.x() > 5.5 && c.p.x() < 7.5;
+    return n;
+  };
+  ASSERT_GT(near_a(), 0) << "the string should rest on A's top";
+  h.fill(Vec3(6, 4, 0), Vec3(7, 8, 4), Occupancy::kFree);
+  hover(m.t, obs, at, 400);
+  EXPECT_EQ(near_a(), 0);
+  // Home straight to B's lower left corner instead of over A: about 3 m shorter.
+  EXPECT_LT(m.t.length(), wrapped - 2.5);
+  EXPECT_GT(m.t.contact_count(), 1u);  // B still holds it
+}

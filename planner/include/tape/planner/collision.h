@@ -7,6 +7,8 @@
 // resolution; none allocates.
 #pragma once
 
+#include <cstdint>
+
 #include "tape/planner/geometry.h"
 
 namespace tape::planner {
@@ -29,6 +31,9 @@ class CollisionSpace {
   virtual Aabb bounds() const = 0;
   // Length scale below which answers are not meaningful (the voxel size for the map).
   virtual double resolution() const = 0;
+  // Changes whenever an answer may have changed (the map counts the voxel changes it applied); a
+  // space that never changes keeps 0. Lets a caller keep what it learnt from earlier queries.
+  virtual std::uint64_t revision() const { return 0; }
 };
 
 }  // namespace tape::planner

@@ -56,6 +56,10 @@ struct LocalConfig {
   bool options = true;       // false: T_G only (the baselines without the local planner)
   bool retrace_home = true;  // on the way home T^t_CPG from the flight reversed (false: through the contacts)
   double snap_radius = 2.0;  // metres: a contact point's stand-in in Ξ^E must be this close
+  // On the way home an option predicted to end with more tether out than this (metres: it comes
+  // home wrapped round something) ranks after every option that brings the tether home, whatever
+  // their f: the mission is drone and tether home. Paper: f alone (k3·L).
+  double rth_recover_length = 2.0;
   RrtConfig rrt;
   RopeConfig rope;
   // Tether predictions fly each option in steps of this many voxels (the sweeps between steps are
@@ -102,6 +106,11 @@ class LocalPlanner {
   // The decision function (5) of an arbitrary path (path[0] = the drone), e.g. the rest of the
   // path being flown. One tether prediction; uses the prediction scratch.
   OptionScore evaluate(const PlannerMap& map, const TetherModel& tether, std::span<const Vec3> path);
+
+  // On the way home (rth), s is predicted to bring the tether home too (always true otherwise).
+  bool recovers(const OptionScore& s, bool rth) const;
+  // a is preferred to b: recovers() first, then f lower by more than the relative margin.
+  bool ranks_before(const OptionScore& a, const OptionScore& b, bool rth, double margin = 0.0) const;
 
   std::span<const Vec3> path() const { return paths_[static_cast<int>(result_.chosen)].span(); }
   std::span<const Vec3> option_path(PathOption o) const { return paths_[static_cast<int>(o)].span(); }

@@ -188,6 +188,7 @@ class PlannerMap {
     bool triangle_free(const Vec3& a, const Vec3& b, const Vec3& c) const override;
     Aabb bounds() const override { return m_.grid_.bounds(); }
     double resolution() const override { return m_.grid_.resolution; }
+    std::uint64_t revision() const override { return m_.stats_.changes_applied; }
 
    private:
     bool free_cell(int x, int y, int z) const {

@@ -42,6 +42,7 @@ struct RrtConfig {
   double step = 1.0;        // extension step, metres
   double goal_bias = 0.05;  // probability of steering at the other tree's root
   std::uint32_t max_iterations = 5000;
+  std::uint32_t free_sample_tries = 16;  // samples drawn per iteration until one is in Ξ^E
   bool straight_first = true;  // try start→goal before growing trees
   bool shortcut = true;        // apply the rope shortcut (false: raw RRT-Connect path)
   RopeConfig rope;

@@ -99,6 +99,8 @@ struct Contact {
   double cost = 0.0;       // tether length from home to p ("CP(n).cost()")
   double absorbed = 0.0;   // length of contacts folded into this one when the stack was full
   std::uint8_t stuck = 0;  // slide directions blocked at once by its own obstacle (until it moves)
+  bool rest = false;       // kStringPull: a whole slide found nothing to do, and neither this vertex,
+                           // its neighbours nor the space (revision()) has changed since
 };
 
 struct TetherLimits {
@@ -115,9 +117,10 @@ enum class TetherMethod : std::uint8_t {
 struct TetherConfig {
   TetherMethod method = TetherMethod::kStringPull;
   // kStringPull: triangle checks per sub-step (what is left waits for the next sub-step or
-  // settle()), bisection steps per slide move (1/2^n of the move), and whether a fold that
-  // holds nothing (geometry.h: fold_probe) comes off.
+  // settle()), the precision of a slide move (× resolution) and the most bisection steps for it
+  // (1/2^n of the move), and whether a fold that holds nothing (geometry.h: fold_probe) comes off.
   std::uint32_t pull_checks_per_step = 96;
+  double pull_precision = 1.0 / 32.0;
   std::uint32_t pull_bisections = 8;
   bool pull_release_folds = true;
   // The rest configures kContacts (step_fraction, max_steps_per_update and slide both).
@@ -267,8 +270,15 @@ class TetherModel {
   bool pull_tri(const CollisionSpace& s, const Vec3& a, const Vec3& b, const Vec3& c, int* budget);
   void pull_step(const CollisionSpace& s, const Vec3& target, StepCounts& c);
   void pull_drop(std::size_t i, StepCounts& c);  // erase vertex i, costs recomputed from there
-  void pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
-  bool pull_slide(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
+  void pull_unrest(std::size_t i);                // vertex i or its place changed: i−1..i+1 retried
+  void pull_check_space(const CollisionSpace& s);  // clears every rest flag if s is new or changed
+  // Drops vertices from i back while their triangle is free; returns the one found blocked (0:
+  // none, or out of budget).
+  std::size_t pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
+  // Slides vertex i; true if it was dropped. drop_blocked: its drop triangle was just found
+  // blocked (not checked again if the slide moves nothing).
+  bool pull_slide(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c,
+                  bool drop_blocked = false);
   void pull_settle(const CollisionSpace& s, std::uint32_t passes);
   void sweep_to(const CollisionSpace& s, const Vec3& target, StepCounts& c);
   void chord_to(const CollisionSpace& s, const Vec3& target, StepCounts& c);
@@ -307,6 +317,10 @@ class TetherModel {
   double standoff_ = 0.0;
   std::size_t cursor_ = 1;        // kStringPull: the next interior vertex slid by round robin
   std::size_t dirty_from_ = 0;    // kStringPull: lowest vertex moved since costs were computed
+  // kStringPull: the space the vertices' rest flags were found in (any other, or a new revision,
+  // clears them).
+  const CollisionSpace* rest_space_ = nullptr;
+  std::uint64_t rest_revision_ = 0;
 };
 
 }  // namespace tape::planner

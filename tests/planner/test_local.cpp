@@ -1,0 +1,89 @@
+// The local planner (Alg. 3) on a planner map: the way home brings the tether home too.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iterator>
+
+#include "map_fixture.h"
+#include "tape/planner/local_planner.h"
+#include "tape/planner/tether.h"
+
+using namespace tape;
+using namespace tape::planner;
+using tape::test::MapFixture;
+
+namespace {
+
+// 20 × 12 × 4 m of known free space with a square pillar (floor to ceiling) at x 9–11, y 5–7.
+struct Hall : MapFixture {
+  Hall() : MapFixture(tape::test::box_limits(20, 12, 4, 0.25, 0.5)) {
+    fill(Vec3(0, 0, 0), Vec3(20, 12, 4), Occupancy::kOccupied);
+    fill(Vec3(0.3, 0.3, 0.3), Vec3(19.7, 11.7, 3.7), Occupancy::kFree);
+    fill(Vec3(9, 5, 0), Vec3(11, 7, 4), Occupancy::kOccupied);
+  }
+};
+
+struct Planner {
+  rt::MemoryPlan plan;
+  rt::MemoryBlock block;
+  LocalPlanner local;
+  TetherModel tether;
+  Planner() {
+    LocalLimits l;
+    LocalPlanner::plan(plan, l);
+    TetherModel::plan(plan, l.tether);
+    block = rt::MemoryBlock::allocate(plan.total_bytes());
+    rt::Carver c(plan, block);
+    EXPECT_TRUE(local.init(c, l) && tether.init(c, l.tether) && c.complete()) << c.error();
+  }
+};
+
+OptionScore score(double f, double end_length) {
+  OptionScore s;
+  s.built = s.ok = true;
+  s.f = f;
+  s.end_length = end_length;
+  return s;
+}
+
+}  // namespace
+
+TEST(LocalPlanner, OnTheWayHomeRecoveringTheTetherRanksFirst) {
+  Planner p;
+  const OptionScore wrapped = score(200.0, 12.0), home = score(300.0, 0.4);
+  EXPECT_TRUE(p.local.ranks_before(wrapped, home, false));  // exploring: f alone
+  EXPECT_TRUE(p.local.ranks_before(home, wrapped, true));   // the way home: tether home first
+  EXPECT_FALSE(p.local.ranks_before(wrapped, home, true));
+  // Within a class, f with the margin.
+  EXPECT_TRUE(p.local.ranks_before(score(100.0, 0.0), score(103.0, 0.0), true, 0.02));
+  EXPECT_FALSE(p.local.ranks_before(score(100.0, 0.0), score(101.0, 0.0), true, 0.02));
+}
+
+// Wrapped once round the pillar and back beside home: straight home is short but leaves the loop
+// round the pillar, so is the way back through the contacts once the rope shortcut has cut it (it
+// checks segments, not homotopy); the flight reversed (T^t_CPG, as the explorer passes its
+// breadcrumbs) brings the tether in and must be the plan home.
+TEST(LocalPlanner, TheWayHomeUnwindsAPillar) {
+  Hall h;
+  Planner p;
+  const Vec3 home(2, 6, 2);
+  p.tether.reset(home);
+  const Vec3 flight[] = {home, Vec3(10, 3, 2), Vec3(13, 3, 2), Vec3(13, 9, 2), Vec3(10, 9, 2), Vec3(4, 8, 2)};
+  for (std::size_t i = 1; i < std::size(flight); ++i) {
+    const Vec3 a = flight[i - 1], q = flight[i];
+    const int n = static_cast<int>(std::ceil((q - a).norm() / 0.1));
+    for (int k = 1; k <= n; ++k) p.tether.update(h.map.obstacles(), a + (q - a) * (static_cast<double>(k) / n));
+  }
+  const Vec3 at = flight[std::size(flight) - 1];
+  ASSERT_GT(p.tether.length(), 15.0);
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const LocalPlan& lp = p.local.plan(h.map, p.tether, at, home, true, seed, flight);
+    ASSERT_TRUE(lp.ok) << seed;
+    const OptionScore& g = lp.options[static_cast<int>(PathOption::kG)];
+    const OptionScore& s = lp.options[static_cast<int>(lp.chosen)];
+    EXPECT_GT(g.end_length, 10.0) << "straight home leaves the loop";
+    EXPECT_EQ(lp.chosen, PathOption::kCPGt) << seed;
+    EXPECT_LE(s.end_length, 2.0) << seed;
+    EXPECT_EQ(s.end_contacts, 1u) << seed;
+  }
+}
