@@ -82,6 +82,7 @@ void GlobalPlanner::reset(const Vec3& home, const FrontierFilters& filters) {
   home_ = home;
   filters_ = filters;
   roadmap_.reset(home);
+  frontier_.invalidate();
   prev_order_ids_.clear();
   cycle_index_ = 0;
   solved_cycle_ = 0;
@@ -121,7 +122,8 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
   dirty_ = false;
 
   // Alg. 2 lines 1, 2, 6, 7.
-  frontier_.process(map, filters_);
+  if (!config_.incremental_clusters) frontier_.invalidate();
+  frontier_.process(map, filters_, changes.first(applied));
   const auto clusters = frontier_.clusters();
   out_.clusters = static_cast<std::uint32_t>(clusters.size());
   probe.mark(static_cast<int>(GlobalPhase::kFrontier));

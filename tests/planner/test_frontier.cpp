@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <vector>
+
 #include "map_fixture.h"
 #include "tape/planner/frontier.h"
 #include "tape/rt/alloc_guard.h"
@@ -157,5 +160,156 @@ TEST(Frontier, ProcessIsAllocationFree) {
   FrontierFilters filters;
   rt::AllocGuard g;
   for (int i = 0; i < 5; ++i) fr.fp.process(f.map, filters);
+  EXPECT_EQ(g.allocations(), 0u) << g.describe();
+}
+
+namespace {
+
+// A cavity (an ellipsoid in rock, two pillars) revealed step by step around a moving drone: every
+// voxel within `range` of it becomes known. Returns the changes of one step.
+struct Reveal {
+  const GridGeometry& g;
+  std::vector<std::uint8_t> seen;
+  explicit Reveal(const GridGeometry& grid) : g(grid), seen(grid.voxel_count(), 0) {}
+  static bool rock(const Vec3& p) {
+    const double e = std::pow((p.x() - 12) / 11.5, 2) + std::pow((p.y() - 6) / 5.5, 2) + std::pow((p.z() - 3) / 2.8, 2);
+    return e >= 1.0 || std::hypot(p.x() - 7, p.y() - 5) < 0.6 || std::hypot(p.x() - 15, p.y() - 7) < 0.6;
+  }
+  std::vector<VoxelChange> step(const Vec3& drone, double range) {
+    std::vector<VoxelChange> out;
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x) {
+          const std::uint32_t i = g.index(x, y, z);
+          if (seen[i] || (g.center(x, y, z) - drone).norm() > range) continue;
+          seen[i] = 1;
+          out.push_back({x, y, z, rock(g.center(x, y, z)) ? Occupancy::kOccupied : Occupancy::kFree});
+        }
+    return out;
+  }
+};
+
+// What every pass must give, kept clusters or not: disjoint clusters of frontier voxels within
+// the size bounds, m_c the voxel nearest the centroid, and the viewpoint a search now would find.
+void expect_valid_clusters(const FrontierProcessor& fp, const PlannerMap& map) {
+  const GridGeometry& g = map.grid();
+  std::vector<std::uint8_t> used(g.voxel_count(), 0);
+  for (const Cluster& c : fp.clusters()) {
+    ASSERT_GE(c.count, fp.limits().min_cluster_voxels);
+    ASSERT_LE(c.count, fp.limits().max_cluster_voxels);
+    EXPECT_LE((c.box.hi - c.box.lo).maxCoeff(), fp.limits().max_cluster_extent + 1e-9);
+    Vec3 sum = Vec3::Zero();
+    double nearest = 1e300;
+    for (const FrontierVoxel& v : fp.voxels(c)) {
+      ASSERT_TRUE(map.is_frontier(v.index)) << "a cluster voxel is a frontier voxel now";
+      ASSERT_EQ(used[v.index], 0) << "clusters are disjoint";
+      used[v.index] = 1;
+      sum += g.center(v.index);
+    }
+    const Vec3 centroid = sum / static_cast<double>(c.count);
+    EXPECT_LT((centroid - c.centroid).norm(), 1e-9);
+    for (const FrontierVoxel& v : fp.voxels(c)) nearest = std::min(nearest, (g.center(v.index) - centroid).squaredNorm());
+    EXPECT_LT((c.mc - centroid).squaredNorm(), nearest + 1e-9);
+    Vec3 vp;
+    const bool has = map.nearest_xi(c.mc, fp.limits().viewpoint_search_radius, true, &vp);
+    ASSERT_EQ(c.has_viewpoint, has) << "the viewpoint is what a search now finds";
+    if (has) {
+      EXPECT_EQ(c.viewpoint, vp);
+    }
+  }
+}
+
+std::size_t clustered_voxels(const FrontierProcessor& fp) {
+  std::size_t n = 0;
+  for (const Cluster& c : fp.clusters()) n += c.count;
+  return n;
+}
+
+}  // namespace
+
+TEST(Frontier, IncrementalPassesKeepValidClustersCloseToClusteringAfresh) {
+  const MapLimits l = tape::test::box_limits(24, 12, 6, 0.25, 0.5);
+  MapFixture a(l), b(l);
+  Frontiers inc, twin, fresh;
+  FrontierFilters filters;
+  Reveal ra(a.map.grid()), rb(b.map.grid());
+  std::size_t kept = 0, passes = 0;
+  for (int s = 0; s <= 60; ++s) {
+    const Vec3 drone(2.5 + 0.3 * s, 6 + 2.0 * std::sin(0.2 * s), 3);
+    const std::vector<VoxelChange> ca = ra.step(drone, 3.5), cb = rb.step(drone, 3.5);
+    a.map.apply(ca.data(), ca.size(), ca.size());
+    b.map.apply(cb.data(), cb.size(), cb.size());
+    const FrontierStats& si = inc.fp.process(a.map, filters, ca);
+    twin.fp.process(b.map, filters, cb);
+    fresh.fp.invalidate();
+    const FrontierStats& sf = fresh.fp.process(a.map, filters);
+    SCOPED_TRACE(s);
+    expect_valid_clusters(inc.fp, a.map);
+    EXPECT_EQ(marked_count(a.map), 0u);
+    EXPECT_EQ(si.frontier_voxels, sf.frontier_voxels);
+    // Close to clustering afresh: as much of the frontier in clusters, not many more of them.
+    EXPECT_GE(clustered_voxels(inc.fp), clustered_voxels(fresh.fp) * 9 / 10);
+    EXPECT_LE(si.clusters, sf.clusters * 3 / 2 + 2);
+    // Deterministic: the same changes in the same order give the same clusters.
+    ASSERT_EQ(inc.fp.clusters().size(), twin.fp.clusters().size());
+    for (std::size_t k = 0; k < inc.fp.clusters().size(); ++k) {
+      const Cluster &x = inc.fp.clusters()[k], &y = twin.fp.clusters()[k];
+      EXPECT_TRUE(x.first == y.first && x.count == y.count && x.mc == y.mc && x.viewpoint == y.viewpoint);
+    }
+    EXPECT_EQ(si.full, s == 0);
+    kept += si.kept;
+    ++passes;
+  }
+  EXPECT_GT(kept, passes * 2) << "clusters are carried over";
+}
+
+TEST(Frontier, KeptClustersSearchAgainWhenTheMapChangesNearTheirViewpoint) {
+  MapFixture f(tape::test::box_limits(12, 10, 6, 0.25, 0.5));
+  f.fill(Vec3(1, 1, 1), Vec3(11, 9, 5), Occupancy::kFree);
+  Frontiers fr;
+  FrontierFilters filters;
+  fr.fp.process(f.map, filters);
+  const std::size_t n = fr.fp.clusters().size();
+  ASSERT_GT(n, 0u);
+  // Rock where the first cluster's viewpoint is: Ξ^E shrinks there, no frontier voxel changes.
+  const Vec3 vp = fr.fp.clusters()[0].viewpoint;
+  int x, y, z;
+  f.map.grid().voxel_of(vp, &x, &y, &z);
+  ASSERT_FALSE(f.map.is_frontier(f.map.grid().index(x, y, z)));
+  const std::vector<VoxelChange> change = {{x, y, z, Occupancy::kOccupied}};
+  f.map.apply(change.data(), 1, 1);
+  const FrontierStats& s = fr.fp.process(f.map, filters, change);
+  EXPECT_FALSE(s.full);
+  EXPECT_EQ(s.kept, n) << "the frontier did not change";
+  EXPECT_EQ(s.reclustered, 0u);
+  EXPECT_GT(s.viewpoint_searches, 0u);
+  EXPECT_LT(s.viewpoint_searches, n) << "only near the change";
+  expect_valid_clusters(fr.fp, f.map);
+  EXPECT_NE(fr.fp.clusters()[0].viewpoint, vp);
+  // A change the pass is not told about (the map's counters show it): every viewpoint is searched.
+  f.map.set(x, y, z, Occupancy::kFree);
+  const FrontierStats& t = fr.fp.process(f.map, filters, {});
+  EXPECT_EQ(t.viewpoint_searches, n);
+  expect_valid_clusters(fr.fp, f.map);
+  // Nothing changed: nothing is searched or clustered again.
+  const FrontierStats& u = fr.fp.process(f.map, filters, {});
+  EXPECT_EQ(u.viewpoint_searches, 0u);
+  EXPECT_EQ(u.reclustered, 0u);
+  EXPECT_EQ(marked_count(f.map), 0u);
+}
+
+TEST(Frontier, IncrementalPassesAreAllocationFree) {
+  const MapLimits l = tape::test::box_limits(16, 12, 6, 0.25, 0.5);
+  MapFixture f(l);
+  Frontiers fr;
+  FrontierFilters filters;
+  Reveal r(f.map.grid());
+  std::vector<std::vector<VoxelChange>> steps;
+  for (int s = 0; s < 6; ++s) steps.push_back(r.step(Vec3(3 + 0.5 * s, 6, 3), 3.5));
+  rt::AllocGuard g;
+  for (const auto& c : steps) {
+    f.map.apply(c.data(), c.size(), c.size());
+    fr.fp.process(f.map, filters, c);
+  }
   EXPECT_EQ(g.allocations(), 0u) << g.describe();
 }

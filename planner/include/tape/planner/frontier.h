@@ -5,16 +5,27 @@
 // are too large, and represent each cluster by one viewpoint: the Ξ^E point closest to m_c, the
 // cluster voxel closest to the centroid, with a free line of sight to it.
 //
-// Degradation is defined and counted: more frontier voxels than max_frontier_voxels → the rest are
-// left for the next cycle; more clusters than max_clusters → the smallest are dropped; clusters
-// below min_cluster_voxels are ignored (sensor speckle); clusters with no viewpoint within
-// viewpoint_search_radius are kept aside (returned with has_viewpoint = false) and retried every
-// cycle, never silently dropped.
+// Incremental: a scan changes the frontier in a fraction of the map, so a pass clusters afresh only
+// the frontier voxels of the 4³-voxel cells where a frontier voxel appeared or vanished, of the
+// clusters of the last pass within one voxel of such a cell, of the clusters sharing a cell with
+// those (one ring), and those the last pass left out (speckle, filtered); every other cluster is
+// kept with its voxels, centroid and m_c, and its viewpoint unless a map change lies within reach
+// of the viewpoint search (given the changes; without them every viewpoint is searched again). So
+// the partition depends on the order the frontier grew in, not only on the frontier itself (in
+// bench_global ~15 % more clusters than clustering afresh, as many voxels in the largest ones); the
+// first pass, and any pass after invalidate() or with other filters or another map, clusters all.
 //
-// Time: O(frontier blocks * 8 + frontier voxels * 9) for extraction and clustering (the map keeps
-// the frontier flags as per-block bit masks: extraction visits set bits only, and clustering
-// tests three x-neighbours with one mask row), plus O(clusters * (radius / res)³) for viewpoints.
-// Memory: ~24 bytes per frontier voxel of capacity.
+// Degradation is defined and counted: more frontier voxels than max_frontier_voxels → the rest are
+// left for the next cycle; more clusters than max_clusters → the smallest are not returned (kept for
+// later passes); clusters below min_cluster_voxels are ignored (sensor speckle); clusters with no
+// viewpoint within viewpoint_search_radius are kept aside (returned with has_viewpoint = false) and
+// searched again whenever the map changes within reach, never silently dropped.
+//
+// Time: O(frontier blocks * 8 + frontier voxels) to find what changed, O(voxels clustered afresh *
+// 9) to cluster them (the map keeps the frontier flags as per-block bit masks: extraction visits set
+// bits only, and clustering tests three x-neighbours with one mask row), plus O((radius / res)³) per
+// viewpoint searched. Memory: ~36 bytes per frontier voxel of capacity, ~190 bytes per cluster of
+// capacity, 40 kB of change marks.
 // The frontier set is global and persistent in the map, so clusters exist whether or not the drone
 // moves (FUEL's "no clusters when the drone is still").
 #pragma once
@@ -91,7 +102,11 @@ struct FrontierStats {
   std::uint32_t splits = 0;
   std::uint32_t clusters = 0;
   std::uint32_t without_viewpoint = 0;
-  std::uint32_t dropped = 0;          // smallest clusters beyond max_clusters
+  std::uint32_t dropped = 0;          // smallest clusters beyond max_clusters (kept for later)
+  std::uint32_t kept = 0;             // clusters carried over unchanged from the last pass
+  std::uint32_t reclustered = 0;      // frontier voxels clustered afresh in this pass
+  std::uint32_t viewpoint_searches = 0;
+  bool full = false;                  // everything clustered afresh (see the file comment)
 };
 
 class FrontierProcessor {
@@ -100,8 +115,15 @@ class FrontierProcessor {
   bool init(rt::Carver& carver, const FrontierLimits& l);
 
   // One pass of extract → filter → cluster → represent. The map is non-const only for its scratch
-  // bits, which are all clear again on return.
+  // bits, which are all clear again on return. `changes`: the map changes applied since the last
+  // pass, so that kept clusters search for a viewpoint again only near them; checked against the
+  // map's change counters (when they disagree, or without the argument, every returned cluster
+  // searches again).
   const FrontierStats& process(PlannerMap& map, const FrontierFilters& filters);
+  const FrontierStats& process(PlannerMap& map, const FrontierFilters& filters,
+                               std::span<const VoxelChange> changes);
+  // The next pass clusters everything afresh (a new mission).
+  void invalidate() { valid_ = false; }
 
   std::span<const Cluster> clusters() const { return clusters_.span(); }
   std::span<const FrontierVoxel> voxels(const Cluster& c) const {
@@ -111,14 +133,39 @@ class FrontierProcessor {
   const FrontierLimits& limits() const { return limits_; }
 
  private:
+  // A cluster that lives across passes; `c` is what is returned.
+  struct Candidate {
+    Cluster c;
+    std::int16_t lo[3], hi[3];      // voxel bounds
+    bool shaped;                    // c.centroid, c.mc and c.box computed
+    bool stale;                     // this pass: clustered afresh
+    std::uint64_t searched;         // pass of the last viewpoint search, or of its last check
+  };
+  // Bit marks over the map by a cell index, wrapping modulo their size: beyond that many cells a
+  // mark also stands for others (more is clustered or searched again; never less).
+  static constexpr std::uint32_t kCellMarkBits = 1u << 18;    // 4³-voxel cells: frontier changes
+  static constexpr std::uint32_t kSearchMarkBits = 1u << 16;  // 8³ blocks: map changes
+
+  const FrontierStats& run(PlannerMap& map, const FrontierFilters& filters, const VoxelChange* changes,
+                           std::size_t n_changes, bool changes_known);
   void split_and_emit(PlannerMap& map, std::uint32_t first, std::uint32_t count);
-  void finish_cluster(PlannerMap& map, Cluster& c);
+  void shape(PlannerMap& map, Candidate& k);
+  bool stale(const PlannerMap& map, const Candidate& k) const;
+  bool search_due(const PlannerMap& map, const Candidate& k) const;
+  void keep_aside(std::uint32_t first, std::uint32_t count);
+  std::uint32_t cell_key(int x, int y, int z) const {
+    return static_cast<std::uint32_t>((x >> 2) + cnx_ * ((y >> 2) + cny_ * (z >> 2))) & (kCellMarkBits - 1);
+  }
 
   FrontierLimits limits_{};
   rt::BoundedVector<FrontierVoxel> collected_;
-  rt::BoundedVector<FrontierVoxel> order_;  // collected voxels grouped by cluster
+  rt::BoundedVector<FrontierVoxel> order_;  // the candidates' voxels, by candidate, in `first` order
+  rt::BoundedVector<FrontierVoxel> rest_;   // last pass's frontier voxels in no candidate
   rt::BoundedVector<Cluster> clusters_;
-  rt::BoundedVector<Cluster> candidates_;   // before the capacity cut
+  rt::BoundedVector<Candidate> candidates_; // every cluster, before the capacity cut
+  rt::BoundedVector<std::uint32_t> pick_;   // candidate indices, for the capacity cut
+  std::uint64_t* cell_marks_ = nullptr;     // kCellMarkBits
+  std::uint64_t* search_marks_ = nullptr;   // kSearchMarkBits
   struct Range {
     std::uint32_t first, count;
     int lo[3], hi[3];      // voxel bounds of the range
@@ -126,6 +173,14 @@ class FrontierProcessor {
   };
   rt::BoundedVector<Range> stack_;
   FrontierStats stats_{};
+  // What the kept state refers to.
+  bool valid_ = false;
+  const PlannerMap* map_ = nullptr;
+  GridGeometry grid_{};
+  FrontierFilters filters_{};
+  std::uint64_t map_counter_ = 0;  // the map's changes applied + ignored at the last pass
+  std::uint64_t pass_ = 0;
+  int cnx_ = 0, cny_ = 0;          // cells per axis
 };
 
 }  // namespace tape::planner

@@ -52,10 +52,15 @@ struct GlobalConfig {
   double idle_move = 0.5;
   int max_idle_cycles = 10;
 
+  // Frontier clusters carried over from the last cycle where the frontier did not change
+  // (frontier.h); false: every cycle clusters all frontier voxels afresh.
+  bool incremental_clusters = true;
+
   // The defaults before the global cycle's speed-up (bench_global --compare measures against it).
   static GlobalConfig legacy() {
     GlobalConfig c;
     c.tsp_warm_kicks = -1;
+    c.incremental_clusters = false;
     return c;
   }
 };
