@@ -150,7 +150,8 @@ void FrontierProcessor::shape(PlannerMap& map, Candidate& k) {
 }
 
 bool FrontierProcessor::stale(const PlannerMap& map, const Candidate& k) const {
-  // Any changed cell within one voxel of the cluster: a voxel that left it, or one that may join it.
+  // Any changed cell within one voxel of the cluster: a voxel that left it, or one that may join
+  // it. (Testing the cells of its voxels instead of its box keeps 1 % more voxels: not worth it.)
   const GridGeometry& g = map.grid();
   const int lo[3] = {std::max(0, k.lo[0] - 1) >> 2, std::max(0, k.lo[1] - 1) >> 2, std::max(0, k.lo[2] - 1) >> 2};
   const int hi[3] = {std::min(g.nx - 1, k.hi[0] + 1) >> 2, std::min(g.ny - 1, k.hi[1] + 1) >> 2,
@@ -475,38 +476,45 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
   // order_ itself, after the kept voxels. Pending bits are cleared as voxels join a component.
   // Neighbours are visited in (dz, dy, dx) order; the three x-neighbours of a row come from one
   // mask row (and the adjacent block's edge bit at a block boundary).
-  auto word = [&](int x, int y, int z) -> std::uint64_t& { return pend[word_at(x, y, z)]; };
+  // Word and voxel indices of the neighbours by strides from the voxel's own (one block row in y is
+  // 8 · blocks_x words, one block layer in z 8 · blocks_x · blocks_y).
+  const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(bnx) * 8, sz = sy * bny;
+  const std::ptrdiff_t vy = g.nx, vz = static_cast<std::ptrdiff_t>(g.nx) * g.ny;
   for (const FrontierVoxel& seed : collected_) {
-    std::uint64_t& sw = word(seed.x, seed.y, seed.z);
+    std::uint64_t& sw = pend[word_at(seed.x, seed.y, seed.z)];
     if (!(sw & bit_of(seed.x, seed.y))) continue;
     const auto first = static_cast<std::uint32_t>(order_.size());
     sw &= ~bit_of(seed.x, seed.y);
     order_.push_back(seed);
     for (std::size_t head = first; head < order_.size(); ++head) {
-      const int x = order_[head].x, y = order_[head].y, z = order_[head].z;
-      const int xl = x & 7;
+      const FrontierVoxel v = order_[head];
+      const int x = v.x, y = v.y, z = v.z;
+      const int xl = x & 7, yl = y & 7, zl = z & 7;
+      const auto base = static_cast<std::ptrdiff_t>(word_at(x, y, z)) - zl;  // the block's first word
       for (int dz = -1; dz <= 1; ++dz) {
         const int zz = z + dz;
         if (zz < 0 || zz >= g.nz) continue;
+        const std::ptrdiff_t wz = base + (zl + dz < 0 ? -sz : zl + dz > 7 ? sz : 0) + (zz & 7);
         for (int dy = -1; dy <= 1; ++dy) {
           const int yy = y + dy;
           if (yy < 0 || yy >= g.ny) continue;
-          // win bit j is voxel x' = (x & ~7) + j - 1, j = 0..9.
+          const std::ptrdiff_t wi = wz + (yl + dy < 0 ? -sy : yl + dy > 7 ? sy : 0);
+          // win bit j is voxel x' = (x & ~7) + j - 1, j = 0..9 (the x-neighbour blocks are ±8 words).
           const int shift = (yy & 7) << 3;
-          std::uint64_t& w = word(x, yy, zz);
-          std::uint32_t win = static_cast<std::uint32_t>((w >> shift) & 0xFF) << 1;
-          if (xl == 0 && x > 0) win |= static_cast<std::uint32_t>((word(x - 1, yy, zz) >> (shift + 7)) & 1);
-          if (xl == 7 && x + 1 < g.nx) win |= static_cast<std::uint32_t>(word(x + 1, yy, zz) >> shift & 1) << 9;
+          std::uint32_t win = static_cast<std::uint32_t>((pend[wi] >> shift) & 0xFF) << 1;
+          if (xl == 0 && x > 0) win |= static_cast<std::uint32_t>((pend[wi - 8] >> (shift + 7)) & 1);
+          if (xl == 7 && x + 1 < g.nx) win |= static_cast<std::uint32_t>(pend[wi + 8] >> shift & 1) << 9;
           std::uint32_t m = (win >> xl) & 7;
+          const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(v.index) + dy * vy + dz * vz;
           while (m) {
             const int t = __builtin_ctz(m);
             m &= m - 1;
             const int xx = x - 1 + t;
-            word(xx, yy, zz) &= ~bit_of(xx, yy);
+            pend[xl + t - 1 < 0 ? wi - 8 : xl + t - 1 > 7 ? wi + 8 : wi] &= ~bit_of(xx, yy);
             // Cannot overflow: the pending voxels are all in collected_, which fits in what the
             // kept voxels leave of order_.
-            order_.push_back({g.index(xx, yy, zz), static_cast<std::int16_t>(xx), static_cast<std::int16_t>(yy),
-                              static_cast<std::int16_t>(zz)});
+            order_.push_back({static_cast<std::uint32_t>(row + t - 1), static_cast<std::int16_t>(xx),
+                              static_cast<std::int16_t>(yy), static_cast<std::int16_t>(zz)});
           }
         }
       }
