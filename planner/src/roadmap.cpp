@@ -24,6 +24,7 @@ void Roadmap::plan(rt::MemoryPlan& plan, const RoadmapLimits& l) {
   plan.add<float>("roadmap.drone_row", l.max_nodes);
   plan.add<std::int8_t>("roadmap.drone_visibility", l.max_slots);
   plan.add<HeapItem>("roadmap.heap", l.max_nodes * deg + 16);
+  plan.add<PairItem>("roadmap.pairs", l.max_slots * (l.max_slots - 1) / 2 + 1);
 }
 
 bool Roadmap::init(rt::Carver& c, const RoadmapLimits& l) {
@@ -45,7 +46,9 @@ bool Roadmap::init(rt::Carver& c, const RoadmapLimits& l) {
   drone_row_ = c.take<float>("roadmap.drone_row", l.max_nodes);
   drone_vis_ = c.take<std::int8_t>("roadmap.drone_visibility", l.max_slots);
   HeapItem* heap = c.take<HeapItem>("roadmap.heap", l.max_nodes * stride_ + 16);
+  PairItem* pairs = c.take<PairItem>("roadmap.pairs", l.max_slots * (l.max_slots - 1) / 2 + 1);
   if (!c.ok()) return false;
+  pairs_.init(pairs, l.max_slots * (l.max_slots - 1) / 2 + 1);
   heap_.init(heap, l.max_nodes * stride_ + 16);
   reset(Vec3::Zero());
   return true;
@@ -298,13 +301,13 @@ void Roadmap::update_targets(const CollisionSpace& xi, const Vec3& drone,
   // 1. Slots: keep the identity of viewpoints that moved less than match_distance.
   for (std::size_t v = 0; v < viewpoints.size(); ++v) {
     std::int32_t best = -1;
-    double best_d = limits_.match_distance;
+    double best_d2 = limits_.match_distance * limits_.match_distance;  // squared: no root per slot
     for (std::size_t s = 0; s < limits_.max_slots; ++s) {
       const Slot& sl = slots_[s];
       if (!sl.alive || sl.seen) continue;
-      const double d = (sl.pos - viewpoints[v]).norm();
-      if (d <= best_d) {
-        best_d = d;
+      const double d2 = (sl.pos - viewpoints[v]).squaredNorm();
+      if (d2 <= best_d2) {
+        best_d2 = d2;
         best = static_cast<std::int32_t>(s);
       }
     }
@@ -348,7 +351,7 @@ void Roadmap::update_targets(const CollisionSpace& xi, const Vec3& drone,
   }
 
   // 2. Attachments and slot-to-slot visibility, within the check budget.
-  int checks = limits_.attach_checks_per_cycle;
+  int checks = check_budget_ > 0 ? std::min(check_budget_, limits_.attach_checks_per_cycle) : limits_.attach_checks_per_cycle;
   for (std::size_t s = 0; s < limits_.max_slots && checks > 0; ++s) {
     Slot& sl = slots_[s];
     if (!sl.seen || sl.n_attach > 0) continue;
@@ -358,23 +361,41 @@ void Roadmap::update_targets(const CollisionSpace& xi, const Vec3& drone,
       sl.dirty = true;
     }
   }
-  for (std::size_t a = 0; a < limits_.max_slots && checks > 0; ++a) {
+  // Slot pairs not checked yet, nearest first: a tour joins near viewpoints, and a short segment
+  // costs less to walk, so the budget goes where it buys most. Pairs beyond connect_radius are
+  // settled as blocked without a check; those beyond the budget wait for the next cycle.
+  pairs_.clear();
+  for (std::size_t a = 0; a < limits_.max_slots; ++a) {
     if (!slots_[a].seen) continue;
-    for (std::size_t b = a + 1; b < limits_.max_slots && checks > 0; ++b) {
+    for (std::size_t b = a + 1; b < limits_.max_slots; ++b) {
       if (!slots_[b].seen || visibility(a, b) != 0) continue;
-      std::int8_t v = -1;
-      if ((slots_[a].pos - slots_[b].pos).norm() <= limits_.connect_radius) {
-        --checks;
-        ++stats_.visibility_checks;
-        v = xi.segment_free(slots_[a].pos, slots_[b].pos) ? 1 : -1;
+      const double d2 = (slots_[a].pos - slots_[b].pos).squaredNorm();
+      if (d2 <= limits_.connect_radius * limits_.connect_radius) {
+        pairs_.push_back({static_cast<float>(std::sqrt(d2)), static_cast<std::uint32_t>(a),
+                          static_cast<std::uint32_t>(b)});  // fits: one entry per pair
+        continue;
       }
-      visibility(a, b) = v;
-      visibility(b, a) = v;
-      if (v == 1) {  // a straight line: the pair's cost is known now
-        const float d = static_cast<float>((slots_[a].pos - slots_[b].pos).norm());
-        pair_cost_[a * limits_.max_slots + b] = d;
-        pair_cost_[b * limits_.max_slots + a] = d;
-      }
+      visibility(a, b) = -1;
+      visibility(b, a) = -1;
+    }
+  }
+  const std::size_t n_check = std::min(pairs_.size(), static_cast<std::size_t>(std::max(checks, 0)));
+  if (nearest_first_ && n_check < pairs_.size())  // (d, a, b) is a strict order: deterministic
+    std::nth_element(pairs_.begin(), pairs_.begin() + static_cast<std::ptrdiff_t>(n_check), pairs_.end(),
+                     [](const PairItem& x, const PairItem& y) {
+                       return x.d != y.d ? x.d < y.d : x.a != y.a ? x.a < y.a : x.b < y.b;
+                     });
+  for (std::size_t k = 0; k < n_check; ++k) {
+    const std::size_t a = pairs_[k].a, b = pairs_[k].b;
+    --checks;
+    ++stats_.visibility_checks;
+    const std::int8_t v = xi.segment_free(slots_[a].pos, slots_[b].pos) ? 1 : -1;
+    visibility(a, b) = v;
+    visibility(b, a) = v;
+    if (v == 1) {  // a straight line: the pair's cost is known now
+      const float d = static_cast<float>((slots_[a].pos - slots_[b].pos).norm());
+      pair_cost_[a * limits_.max_slots + b] = d;
+      pair_cost_[b * limits_.max_slots + a] = d;
     }
   }
 

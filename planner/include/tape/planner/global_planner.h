@@ -55,12 +55,19 @@ struct GlobalConfig {
   // Frontier clusters carried over from the last cycle where the frontier did not change
   // (frontier.h); false: every cycle clusters all frontier voxels afresh.
   bool incremental_clusters = true;
+  // The roadmap's visibility checks per cycle (≤ 0: RoadmapLimits::attach_checks_per_cycle), the
+  // nearest viewpoint pairs first (false: in slot order). Nearest first, half the checks give a
+  // lower tour estimate than all of them in slot order (bench_global).
+  int visibility_checks = 1500;
+  bool nearest_pairs_first = true;
 
   // The defaults before the global cycle's speed-up (bench_global --compare measures against it).
   static GlobalConfig legacy() {
     GlobalConfig c;
     c.tsp_warm_kicks = -1;
     c.incremental_clusters = false;
+    c.visibility_checks = 3000;
+    c.nearest_pairs_first = false;
     return c;
   }
 };
@@ -98,6 +105,7 @@ class GlobalPlanner {
   void reset(const Vec3& home, const FrontierFilters& filters);
   void set_config(const GlobalConfig& c) {
     config_ = c;
+    roadmap_.set_check_budget(c.visibility_checks, c.nearest_pairs_first);
     dirty_ = true;  // the next cycle solves again
   }
   const GlobalConfig& config() const { return config_; }

@@ -17,7 +17,8 @@
 // FUEL-like planners refresh a full A* matrix and a user log of one shows that matrix, not the TSP,
 // dominating the cycle (208 ms for 64 nodes); here a cycle costs O(rows_per_cycle + 1) Dijkstras over
 // the breadcrumb graph (O(E log E), E ≤ max_nodes · max_degree) plus O(new slots · (nodes + slots))
-// visibility checks, each O(length / resolution).
+// visibility checks, each O(length / resolution), at most attach_checks_per_cycle of them (slot
+// pairs nearest first) and O(slots²) to find the pairs not checked yet.
 //
 // Memory: O(max_nodes · (max_degree + max_slots) + max_slots²) — 4096 nodes and 256 slots: ~5 MB.
 #pragma once
@@ -83,6 +84,13 @@ class Roadmap {
   void update_targets(const CollisionSpace& xi, const Vec3& drone, std::span<const Vec3> viewpoints,
                       std::int32_t* slot_of);
 
+  // Visibility checks per cycle (at most attach_checks_per_cycle; ≤ 0: that many), and which
+  // unchecked slot pairs they go to: the nearest (default), or in slot order.
+  void set_check_budget(int checks, bool nearest_first) {
+    check_budget_ = checks;
+    nearest_first_ = nearest_first;
+  }
+
   // The geodesic estimate between targets after update_targets(). Targets: kDrone, kHome, or a slot.
   static constexpr std::int32_t kDrone = -1;
   static constexpr std::int32_t kHome = -2;
@@ -123,6 +131,10 @@ class Roadmap {
     float d;
     std::uint32_t node;
   };
+  struct PairItem {  // a slot pair to check, and its distance
+    float d;
+    std::uint32_t a, b;
+  };
   struct HeapLess {
     bool operator()(const HeapItem& a, const HeapItem& b) const {
       return a.d != b.d ? a.d < b.d : a.node < b.node;
@@ -158,6 +170,9 @@ class Roadmap {
   std::int8_t* drone_vis_ = nullptr;  // per slot, this cycle
   Slot drone_{};
   rt::BinaryHeap<HeapItem, HeapLess> heap_;
+  rt::BoundedVector<PairItem> pairs_;  // this cycle's unchecked slot pairs
+  int check_budget_ = 0;
+  bool nearest_first_ = true;
   std::uint64_t graph_version_ = 1;
   std::uint64_t home_version_ = 0;
   std::int32_t cycle_ = 0;
