@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace tape::planner {
 
@@ -24,11 +25,11 @@ void Roadmap::plan(rt::MemoryPlan& plan, const RoadmapLimits& l) {
   plan.add<float>("roadmap.drone_row", l.max_nodes);
   plan.add<std::int8_t>("roadmap.drone_visibility", l.max_slots);
   plan.add<HeapItem>("roadmap.heap", l.max_nodes * deg + 16);
-  plan.add<PairItem>("roadmap.pairs", l.max_slots * (l.max_slots - 1) / 2 + 1);
+  plan.add<std::uint64_t>("roadmap.pairs", l.max_slots * (l.max_slots - 1) / 2 + 1);
 }
 
 bool Roadmap::init(rt::Carver& c, const RoadmapLimits& l) {
-  if (l.max_nodes < 2 || l.max_slots < 1 || l.max_degree < 2 || l.max_degree > 255 ||
+  if (l.max_nodes < 2 || l.max_slots < 1 || l.max_slots > 65536 || l.max_degree < 2 || l.max_degree > 255 ||
       l.max_attachments < 1 || l.max_attachments > 8)
     return false;
   limits_ = l;
@@ -46,7 +47,7 @@ bool Roadmap::init(rt::Carver& c, const RoadmapLimits& l) {
   drone_row_ = c.take<float>("roadmap.drone_row", l.max_nodes);
   drone_vis_ = c.take<std::int8_t>("roadmap.drone_visibility", l.max_slots);
   HeapItem* heap = c.take<HeapItem>("roadmap.heap", l.max_nodes * stride_ + 16);
-  PairItem* pairs = c.take<PairItem>("roadmap.pairs", l.max_slots * (l.max_slots - 1) / 2 + 1);
+  auto* pairs = c.take<std::uint64_t>("roadmap.pairs", l.max_slots * (l.max_slots - 1) / 2 + 1);
   if (!c.ok()) return false;
   pairs_.init(pairs, l.max_slots * (l.max_slots - 1) / 2 + 1);
   heap_.init(heap, l.max_nodes * stride_ + 16);
@@ -371,8 +372,12 @@ void Roadmap::update_targets(const CollisionSpace& xi, const Vec3& drone,
       if (!slots_[b].seen || visibility(a, b) != 0) continue;
       const double d2 = (slots_[a].pos - slots_[b].pos).squaredNorm();
       if (d2 <= limits_.connect_radius * limits_.connect_radius) {
-        pairs_.push_back({static_cast<float>(std::sqrt(d2)), static_cast<std::uint32_t>(a),
-                          static_cast<std::uint32_t>(b)});  // fits: one entry per pair
+        // Key: the distance's bits (a non-negative float orders as its bits), then a, then b:
+        // one integer compare for the selection below. Fits: one entry per pair.
+        std::uint32_t bits;
+        const float d = static_cast<float>(std::sqrt(d2));
+        std::memcpy(&bits, &d, sizeof bits);
+        pairs_.push_back(static_cast<std::uint64_t>(bits) << 32 | a << 16 | b);
         continue;
       }
       visibility(a, b) = -1;
@@ -380,13 +385,10 @@ void Roadmap::update_targets(const CollisionSpace& xi, const Vec3& drone,
     }
   }
   const std::size_t n_check = std::min(pairs_.size(), static_cast<std::size_t>(std::max(checks, 0)));
-  if (nearest_first_ && n_check < pairs_.size())  // (d, a, b) is a strict order: deterministic
-    std::nth_element(pairs_.begin(), pairs_.begin() + static_cast<std::ptrdiff_t>(n_check), pairs_.end(),
-                     [](const PairItem& x, const PairItem& y) {
-                       return x.d != y.d ? x.d < y.d : x.a != y.a ? x.a < y.a : x.b < y.b;
-                     });
+  if (nearest_first_ && n_check < pairs_.size())  // keys are distinct: the same pairs every time
+    std::nth_element(pairs_.begin(), pairs_.begin() + static_cast<std::ptrdiff_t>(n_check), pairs_.end());
   for (std::size_t k = 0; k < n_check; ++k) {
-    const std::size_t a = pairs_[k].a, b = pairs_[k].b;
+    const std::size_t a = pairs_[k] >> 16 & 0xFFFF, b = pairs_[k] & 0xFFFF;
     --checks;
     ++stats_.visibility_checks;
     const std::int8_t v = xi.segment_free(slots_[a].pos, slots_[b].pos) ? 1 : -1;

@@ -37,7 +37,7 @@ namespace tape::planner {
 
 struct RoadmapLimits {
   std::size_t max_nodes = 4096;      // breadcrumbs
-  std::size_t max_slots = 256;       // viewpoints tracked across cycles
+  std::size_t max_slots = 256;       // viewpoints tracked across cycles (at most 65536)
   int max_degree = 12;
   int max_attachments = 6;           // breadcrumbs per viewpoint
   double breadcrumb_spacing = 1.5;   // metres of flight between breadcrumbs
@@ -131,10 +131,6 @@ class Roadmap {
     float d;
     std::uint32_t node;
   };
-  struct PairItem {  // a slot pair to check, and its distance
-    float d;
-    std::uint32_t a, b;
-  };
   struct HeapLess {
     bool operator()(const HeapItem& a, const HeapItem& b) const {
       return a.d != b.d ? a.d < b.d : a.node < b.node;
@@ -170,7 +166,7 @@ class Roadmap {
   std::int8_t* drone_vis_ = nullptr;  // per slot, this cycle
   Slot drone_{};
   rt::BinaryHeap<HeapItem, HeapLess> heap_;
-  rt::BoundedVector<PairItem> pairs_;  // this cycle's unchecked slot pairs
+  rt::BoundedVector<std::uint64_t> pairs_;  // this cycle's unchecked slot pairs: distance, a, b
   int check_budget_ = 0;
   bool nearest_first_ = true;
   std::uint64_t graph_version_ = 1;
