@@ -24,8 +24,8 @@
 // Time: O(frontier blocks * 8 + frontier voxels) to find what changed, O(voxels clustered afresh *
 // 9) to cluster them (the map keeps the frontier flags as per-block bit masks: extraction visits set
 // bits only, and clustering tests three x-neighbours with one mask row), plus O((radius / res)³) per
-// viewpoint searched. Memory: ~36 bytes per frontier voxel of capacity, ~190 bytes per cluster of
-// capacity, 40 kB of change marks.
+// viewpoint searched. Memory: 36 bytes per frontier voxel of capacity, 164 bytes per candidate
+// cluster of capacity (max_frontier_voxels / min_cluster_voxels), 40 kB of change marks.
 // The frontier set is global and persistent in the map, so clusters exist whether or not the drone
 // moves (FUEL's "no clusters when the drone is still").
 #pragma once
