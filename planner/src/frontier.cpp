@@ -191,8 +191,9 @@ bool FrontierProcessor::search_due(const PlannerMap& map, const Candidate& k) co
 
 void FrontierProcessor::keep_aside(std::uint32_t first, std::uint32_t count) {
   // Voxels in no cluster are remembered so that the next pass does not take them for new ones
-  // (when rest_ is full they are: their cells are clustered again, nothing is lost).
-  for (std::uint32_t i = 0; i < count; ++i) rest_.push_back(order_[first + i]);
+  // (when rest_ is full they are, counted as overflowed: their cells are clustered again).
+  for (std::uint32_t i = 0; i < count; ++i)
+    if (!rest_.push_back(order_[first + i])) ++stats_.overflowed;
 }
 
 namespace {
@@ -458,7 +459,7 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
                               static_cast<std::int16_t>(z)};
         if (filters.filtered(g.center(x, y, z))) {
           ++stats_.filtered;
-          rest_.push_back(v);
+          if (!rest_.push_back(v)) ++stats_.overflowed;
           pw &= ~(std::uint64_t{1} << bit);
           continue;
         }

@@ -96,7 +96,8 @@ struct Cluster {
 struct FrontierStats {
   std::uint32_t frontier_voxels = 0;  // collected after filtering
   std::uint32_t filtered = 0;
-  std::uint32_t overflowed = 0;       // frontier voxels beyond capacity, left for later
+  std::uint32_t overflowed = 0;       // frontier voxels beyond capacity, left for later (also
+                                      // left-out voxels not remembered: clustered again next pass)
   std::uint32_t components = 0;
   std::uint32_t small_ignored = 0;    // components below min_cluster_voxels
   std::uint32_t splits = 0;
