@@ -131,8 +131,7 @@ const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::Pha
         global_.set_aside(g.goal, config_.aside_cycles);
         reached_ = false;
       }
-    } else if (g.have_goal && (!have_goal_ || g.goal_id != goal_id_ || (g.goal - goal_).norm() > 0.5) &&
-               !(have_goal_ && goal_held(g))) {
+    } else if (g.have_goal && (!have_goal_ || g.goal_id != goal_id_ || (g.goal - goal_).norm() > 0.5)) {
       have_goal_ = true;
       goal_ = g.goal;
       goal_id_ = g.goal_id;
@@ -141,15 +140,6 @@ const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::Pha
     }
   }
   return g;
-}
-
-bool Explorer::goal_held(const GlobalOutput& g) const {
-  // tour: the drone, the viewpoints in order, home.
-  const std::size_t last = std::min<std::size_t>(static_cast<std::size_t>(std::max(config_.goal_hold_rank, 0)),
-                                                 g.tour.size() >= 2 ? g.tour.size() - 2 : 0);
-  for (std::size_t k = 1; k <= last; ++k)
-    if ((g.tour[k] - goal_).norm() <= 0.5) return true;
-  return false;
 }
 
 bool Explorer::path_ahead_free(const Vec3& pos) const {

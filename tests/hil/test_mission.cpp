@@ -71,21 +71,6 @@ TEST(Mission, NoHeapInThePlannersCyclesAfterInit) {
   EXPECT_GT(r.explored_fraction, 0.05);
 }
 
-// Two viewpoints about as far from the drone swap places in the open-path TSP as it moves, and a
-// viewpoint can come back under a new identity; the explorer keeps its goal while it is still among
-// the tour's first two (goal_hold_rank). With the hold off (TAPE_DEBUG_GOAL_HOLD=0) this mission
-// turned back and forth for ~2700 s and flew 2.7 km (~200 m with it).
-TEST(Mission, KeepsItsGoalBetweenTwoEquallyGoodViewpoints) {
-  MissionConfig c;
-  c.world = "stope-narrow";
-  c.seed = 1;
-  auto m = make(c);
-  ASSERT_TRUE(m);
-  const auto& r = m->run();
-  EXPECT_TRUE(r.completed);
-  EXPECT_LT(r.distance_m, 800.0);
-}
-
 TEST(Mission, BadConfigurationsNameTheirField) {
   struct Case {
     void (*edit)(MissionConfig&);

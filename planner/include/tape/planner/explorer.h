@@ -75,12 +75,6 @@ struct ExplorerConfig {
   // it the drone can dither between two routes as scans flicker voxels (measured: stope-narrow
   // seed 4 flew 1.5 km, alternating every 0.6 s). 0: always take the new plan (the paper).
   double keep_margin = 0.02;
-  // The goal is kept while it is still (within 0.5 m) among the first goal_hold_rank viewpoints of
-  // the new tour: two viewpoints about as far from the drone swap places in the open-path TSP as it
-  // moves, and a viewpoint can come back under a new identity; without this the drone turns back
-  // and forth (measured: stope-narrow seed 1 flew 2.7 km in ~2700 s; 186 m with 1, 194 m with 2).
-  // 0: the tour's first viewpoint whenever its identity or place changes (the paper).
-  int goal_hold_rank = 2;
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
   rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
   int max_idle_global_cycles = 10;   // GlobalConfig::max_idle_cycles (0: solve every cycle)
@@ -153,8 +147,6 @@ class Explorer {
 
  private:
   bool path_ahead_free(const Vec3& pos) const;
-  // The current goal is still among the first goal_hold_rank viewpoints of g's tour.
-  bool goal_held(const GlobalOutput& g) const;
   void adopt(std::span<const Vec3> p);
   void retrace_home(const Vec3& pos);
   void emit_setpoints(const Vec3& pos);
