@@ -8,7 +8,10 @@
 // pops vertices from the drone back while the triangle (CP(i−1), CP(i), CP(i+1)) is free (the area
 // the string sweeps when it straightens), and the vertex next to the drone, plus one more by round
 // robin, slides towards its neighbours' chord and along its two segments as far as both swept
-// triangles stay free (pull_bisections halvings). A fold that holds nothing comes off
+// triangles stay free (bisection to pull_precision, at most pull_bisections halvings; the smallest
+// move is checked first, so a vertex resting on its corner costs one check; a vertex whose whole
+// slide moved nothing rests, not slid again until it, a neighbour or the space's revision()
+// changes). A fold that holds nothing comes off
 // (geometry.h: fold_probe). Every change sweeps only free area, so the homotopy of the flown path
 // is kept; vertices stay in free space, so the string always comes off a corner it no longer
 // bends on. Intermediate relaxation is what the slides do continuously. Work: at most
