@@ -83,6 +83,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   g.selection = traits(config.kind).selection;
   g.l_max = config.l_max;
   g.max_idle_cycles = config.max_idle_global_cycles;
+  g.incremental_clusters = config.incremental_clusters;
   global_.set_config(g);
   global_.reset(home, config.filters);
   LocalConfig lc = local_.config();

@@ -1,5 +1,5 @@
 // Global-cycle latency on a stope-sized volume (100 × 60 × 40 m at 0.25 m: 15.4 M voxels):
-//   build/release/tests/bench/bench_global [cycles] [resolution] [--scans FILE] [--compare]
+//   build/release/tests/bench/bench_global [cycles] [resolution] [--scans FILE] [--compare] [--incremental]
 // A cavity (an ellipsoid with pillars in rock) is revealed around a drone that flies a loop
 // through it by an omnidirectional LiDAR (1° rays, 15 m, stopped by rock), one scan per cycle as
 // if scans arrived at 10 Hz; every cycle applies that cycle's map changes and runs the whole
@@ -11,6 +11,7 @@
 // --scans FILE: the scans are the same in every run (the flight and the world are fixed), and
 //   casting them costs ~7× the cycles themselves: they are written to FILE on the first run (for
 //   these cycles and resolution) and read back from it afterwards.
+// --incremental: the current defaults with GlobalConfig::incremental_clusters on.
 // --compare: a second map and planner with the previous defaults (GlobalConfig::legacy()) fly the
 //   same scans in the same run, the two cycles alternating which goes first, so the ratio of the
 //   two is measured under the same machine load. Prints both tables and the ratios.
@@ -237,12 +238,15 @@ int main(int argc, char** argv) {
   double res = 0.25;
   const char* scans_path = nullptr;
   bool compare = false;
+  GlobalConfig current;
   int positional = 0;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--scans") && i + 1 < argc) {
       scans_path = argv[++i];
     } else if (!std::strcmp(argv[i], "--compare")) {
       compare = true;
+    } else if (!std::strcmp(argv[i], "--incremental")) {
+      current.incremental_clusters = true;  // not the default: missions stall with it (global_planner.h)
     } else if (argv[i][0] != '-' && positional == 0) {
       cycles = std::atoi(argv[i]);
       ++positional;
@@ -250,7 +254,7 @@ int main(int argc, char** argv) {
       res = std::atof(argv[i]);
       ++positional;
     } else {
-      std::fprintf(stderr, "usage: bench_global [cycles] [resolution] [--scans FILE] [--compare]\n");
+      std::fprintf(stderr, "usage: bench_global [cycles] [resolution] [--scans FILE] [--compare] [--incremental]\n");
       return 2;
     }
   }
@@ -265,7 +269,9 @@ int main(int argc, char** argv) {
   }
   const Vec3 home(12, 30, 20);
   Subject now, old;
-  if (!now.init("current defaults", ml, gl, GlobalConfig{}, home)) return 1;
+  if (!now.init(current.incremental_clusters ? "current defaults + incremental clusters" : "current defaults", ml, gl,
+                current, home))
+    return 1;
   if (compare && !old.init("previous defaults (GlobalConfig::legacy())", ml, gl, GlobalConfig::legacy(), home)) return 1;
   const GridGeometry& g = now.map->grid();
 

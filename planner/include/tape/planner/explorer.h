@@ -75,6 +75,7 @@ struct ExplorerConfig {
   // it the drone can dither between two routes as scans flicker voxels (measured: stope-narrow
   // seed 4 flew 1.5 km, alternating every 0.6 s). 0: always take the new plan (the paper).
   double keep_margin = 0.02;
+  bool incremental_clusters = false;  // GlobalConfig::incremental_clusters (off: see there)
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
   rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
   int max_idle_global_cycles = 10;   // GlobalConfig::max_idle_cycles (0: solve every cycle)

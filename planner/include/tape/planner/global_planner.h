@@ -53,8 +53,11 @@ struct GlobalConfig {
   int max_idle_cycles = 10;
 
   // Frontier clusters carried over from the last cycle where the frontier did not change
-  // (frontier.h); false: every cycle clusters all frontier voxels afresh.
-  bool incremental_clusters = true;
+  // (frontier.h); false: every cycle clusters all frontier voxels afresh. Off: 2.2× cheaper
+  // frontier phase (bench_global), but missions then stall with frontiers left (4 of 12 timed
+  // out at 79–99 % explored, all 4 complete without it: the partition follows the order the
+  // frontier grew in, and some clusters keep a viewpoint that never clears them). Not solved.
+  bool incremental_clusters = false;
   // The roadmap's visibility checks per cycle (≤ 0: RoadmapLimits::attach_checks_per_cycle), the
   // nearest viewpoint pairs first (false: in slot order). Nearest first, half the checks give a
   // lower tour estimate than all of them in slot order (bench_global).
