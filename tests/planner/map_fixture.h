@@ -40,4 +40,14 @@ inline planner::MapLimits box_limits(double sx, double sy, double sz, double res
   return l;
 }
 
+// 20 × 12 × 4 m of known free space inside rock, with a square pillar (floor to ceiling) at
+// x 9–11, y 5–7; 0.25 m voxels, robot radius 0.5 m.
+struct PillarHall : MapFixture {
+  PillarHall() : MapFixture(box_limits(20, 12, 4, 0.25, 0.5)) {
+    fill(planner::Vec3(0, 0, 0), planner::Vec3(20, 12, 4), planner::Occupancy::kOccupied);
+    fill(planner::Vec3(0.3, 0.3, 0.3), planner::Vec3(19.7, 11.7, 3.7), planner::Occupancy::kFree);
+    fill(planner::Vec3(9, 5, 0), planner::Vec3(11, 7, 4), planner::Occupancy::kOccupied);
+  }
+};
+
 }  // namespace tape::test

@@ -14,14 +14,7 @@ using tape::test::MapFixture;
 
 namespace {
 
-struct Hall : MapFixture {
-  // 20 × 12 × 4 m of known free space with a square pillar (floor to ceiling) at x 9–11, y 5–7.
-  Hall() : MapFixture(tape::test::box_limits(20, 12, 4, 0.25, 0.5)) {
-    fill(Vec3(0, 0, 0), Vec3(20, 12, 4), Occupancy::kOccupied);
-    fill(Vec3(0.3, 0.3, 0.3), Vec3(19.7, 11.7, 3.7), Occupancy::kFree);
-    fill(Vec3(9, 5, 0), Vec3(11, 7, 4), Occupancy::kOccupied);
-  }
-};
+using Hall = tape::test::PillarHall;
 
 struct Model {
   rt::MemoryPlan plan;
