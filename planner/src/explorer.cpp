@@ -92,6 +92,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   lc.k3 = config.k3;
   lc.k4 = config.k4;
   lc.options = traits(config.kind).options;
+  lc.l_max = config.l_max;
   lc.retrace_home = config.retrace_home;
   local_.set_config(lc);
   tether_.reset(home);
@@ -216,6 +217,12 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
     path_.clear();
     path_next_ = 0;
   }
+  if (state_ == MissionState::kExplore && local_.config().options && tether_.length() > config_.l_max) {
+    // Objective (2) broken all the same (the map changed under a plan): no goal is within reach.
+    state_ = MissionState::kReturnHome;
+    reason_ = ReturnReason::kTether;
+    need_plan_ = true;
+  }
   if (state_ == MissionState::kExplore && have_goal_ && (pos - goal_).norm() <= config_.arrive_radius) {
     // Reached: the cluster will be seen and replaced; hold here until the next goal.
     have_goal_ = false;
@@ -266,6 +273,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
       } else {
         // Set the goal aside; the global cycle picks another one.
         ++diag_.goals_set_aside;
+        if (lp.beyond_tether) ++diag_.goals_beyond_tether;
         global_.set_aside(goal_, config_.aside_cycles);
         have_goal_ = false;
         path_.clear();

@@ -26,6 +26,8 @@ void GlobalPlanner::plan(rt::MemoryPlan& plan, const GlobalLimits& l) {
   plan.add<std::int32_t>("global.node_id", nodes);
   plan.add<std::int32_t>("global.order", nodes);
   plan.add<std::int32_t>("global.prev_order", nodes);
+  plan.add<std::int32_t>("global.held_order", nodes);
+  plan.add<float>("global.drone_row", nodes);
   plan.add<float>("global.costs", nodes * nodes);
 }
 
@@ -44,6 +46,8 @@ bool GlobalPlanner::init(rt::Carver& c, const GlobalLimits& l) {
   auto* ni = c.take<std::int32_t>("global.node_id", nodes);
   auto* od = c.take<std::int32_t>("global.order", nodes);
   auto* po = c.take<std::int32_t>("global.prev_order", nodes);
+  auto* ho = c.take<std::int32_t>("global.held_order", nodes);
+  drone_row_ = c.take<float>("global.drone_row", nodes);
   cost_ = c.take<float>("global.costs", nodes * nodes);
   if (!c.ok()) return false;
   viewpoints_.init(vp, l.frontier.max_clusters);
@@ -54,6 +58,7 @@ bool GlobalPlanner::init(rt::Carver& c, const GlobalLimits& l) {
   node_id_.init(ni, nodes);
   order_.init(od, nodes);
   prev_order_ids_.init(po, nodes);
+  held_.init(ho, nodes);
   return true;
 }
 
@@ -84,6 +89,7 @@ void GlobalPlanner::reset(const Vec3& home, const FrontierFilters& filters) {
   roadmap_.reset(home);
   frontier_.invalidate();
   prev_order_ids_.clear();
+  prev_goal_id_ = -1;
   cycle_index_ = 0;
   solved_cycle_ = 0;
   dirty_ = true;
@@ -97,6 +103,32 @@ bool GlobalPlanner::idle(const Vec3& drone, bool map_changed) const {
   for (const Aside& a : aside_)
     if (a.until == cycle_index_) return false;  // a place comes back this cycle
   return true;
+}
+
+void GlobalPlanner::hold_goal(int n, const TspWarmStart& warm, const TspBudget& budget) {
+  if (config_.goal_hysteresis <= 0.0 || prev_goal_id_ < 0) return;
+  int g = 2;  // the last goal's node, if it is still in the tour
+  while (g < n && node_id_[static_cast<std::size_t>(g)] != prev_goal_id_) ++g;
+  if (g >= n || order_[1] == g) return;
+  // The best tour with the last goal first: the same solve with every other first leg made
+  // prohibitively long (the drone's row and column; the edge to home is the path's fixed one).
+  // (Saved and put back exactly: float sums would not undo.)
+  constexpr float kBarred = 1e6f;
+  for (int j = 0; j < n; ++j) drone_row_[j] = cost_[kDroneNode * n + j];
+  for (int j = 2; j < n; ++j)
+    if (j != g) {
+      cost_[kDroneNode * n + j] += kBarred;
+      cost_[j * n + kDroneNode] += kBarred;
+    }
+  const TspResult held = tsp_.solve_open(cost_, n, kDroneNode, kHomeNode, warm, budget, held_.data());
+  for (int j = 0; j < n; ++j) {
+    cost_[kDroneNode * n + j] = drone_row_[j];
+    cost_[j * n + kDroneNode] = drone_row_[j];
+  }
+  if (!held.ok() || held_[1] != g || held.length > out_.tsp.length + config_.goal_hysteresis) return;
+  for (int i = 0; i < n; ++i) order_[static_cast<std::size_t>(i)] = held_[static_cast<std::size_t>(i)];
+  out_.tsp.length = held.length;
+  out_.goal_held = true;
 }
 
 const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
@@ -217,11 +249,13 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
     out_.tour.push_back(home_);
     out_.tour_length = static_cast<double>(cost_[kDroneNode * n + kHomeNode]);
     prev_order_ids_.clear();
+    prev_goal_id_ = -1;
     probe.mark(static_cast<int>(GlobalPhase::kTsp));
     return out_;
   }
 
   order_.resize(static_cast<std::size_t>(n));
+  held_.resize(static_cast<std::size_t>(n));
   std::int32_t goal_node = -1;
   if (config_.selection == GoalSelection::kTsp || config_.selection == GoalSelection::kTetherTsp) {
     TspBudget budget;
@@ -234,6 +268,7 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
     warm.order_n = static_cast<int>(prev_order_ids_.size());
     out_.tsp = tsp_.solve_open(cost_, n, kDroneNode, kHomeNode, warm, budget, order_.data());
     if (out_.tsp.ok()) {
+      hold_goal(n, warm, budget);
       goal_node = order_[1];
       prev_order_ids_.clear();
       for (int i = 0; i < n; ++i) prev_order_ids_.push_back(node_id_[static_cast<std::size_t>(order_[static_cast<std::size_t>(i)])]);
@@ -265,6 +300,7 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
   probe.mark(static_cast<int>(GlobalPhase::kTsp));
 
   out_.have_goal = true;
+  prev_goal_id_ = node_id_[static_cast<std::size_t>(goal_node)];
   const std::int32_t gc = node_cluster_[static_cast<std::size_t>(goal_node)];
   out_.goal_cluster = gc;
   out_.goal = clusters[static_cast<std::size_t>(gc)].viewpoint;

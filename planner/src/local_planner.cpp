@@ -107,6 +107,7 @@ void LocalPlanner::score_path(const PlannerMap& map, const TetherModel& tether, 
   s.end_contacts = pr.end_contacts;
   s.f = config_.k1 * s.cost + config_.k2 * s.max_length + config_.k3 * s.end_length +
         config_.k4 * static_cast<double>(s.end_contacts);
+  s.over = config_.options && s.max_length > config_.l_max;
   if (!pr.ok) s.ok = false;
 }
 
@@ -130,7 +131,9 @@ bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, con
   if ((retrace_.back() - home).norm() > 1e-9 &&
       (!map.xi().segment_free(retrace_.back(), home) || !retrace_.push_back(home)))
     return false;
-  return tether_shortcut(map.xi(), retrace_.span(), shortcut_model_, out).ok;
+  if (tether_shortcut(map.xi(), retrace_.span(), shortcut_model_, out).ok) return true;
+  // The shortcut's model could not hold it (more corners than its capacity): the flight as it is.
+  return path_free(map.xi(), retrace_.span()) && out.assign(retrace_.span());
 }
 
 const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& tether, const Vec3& current,
@@ -229,6 +232,10 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
       result_.ok = true;
     }
   }
+  if (!rth && result_.ok && result_.options[static_cast<int>(result_.chosen)].over) {
+    result_.ok = false;
+    result_.beyond_tether = true;
+  }
   return result_;
 }
 
@@ -237,6 +244,7 @@ bool LocalPlanner::recovers(const OptionScore& s, bool rth) const {
 }
 
 bool LocalPlanner::ranks_before(const OptionScore& a, const OptionScore& b, bool rth, double margin) const {
+  if (!rth && a.over != b.over) return b.over;
   const bool ra = recovers(a, rth), rb = recovers(b, rth);
   if (ra != rb) return ra;
   return a.f * (1.0 + margin) < b.f;

@@ -172,9 +172,23 @@ void Roadmap::connect_node(const CollisionSpace& xi, std::uint32_t n) {
 }
 
 void Roadmap::observe_drone(const CollisionSpace& xi, const Vec3& drone) {
-  flown_since_ += (drone - last_drone_).norm();
+  const Vec3 prev = last_drone_;
   last_drone_ = drone;
+  // The chain must stay homotopic to the flight (the way home retraces it, and the tether with
+  // it): while the triangle from the last breadcrumb over the last move is free, the chord to the
+  // drone sweeps continuously from the flight; where it is not (the drone went round something
+  // within a spacing), the last position becomes a breadcrumb.
+  if (limits_.homotopic_chain && (prev - pos_[n_nodes_ - 1]).norm() > 1e-6 && (drone - prev).norm() > 1e-9 &&
+      !xi.triangle_free(pos_[n_nodes_ - 1], prev, drone)) {
+    ++stats_.homotopy_breadcrumbs;
+    add_breadcrumb(xi, prev);
+  }
+  flown_since_ += (drone - prev).norm();
   if ((drone - pos_[n_nodes_ - 1]).norm() < limits_.breadcrumb_spacing) return;
+  add_breadcrumb(xi, drone);
+}
+
+void Roadmap::add_breadcrumb(const CollisionSpace& xi, const Vec3& drone) {
   if (n_nodes_ == limits_.max_nodes) {
     ++stats_.nodes_refused;
     return;

@@ -168,3 +168,45 @@ TEST(GlobalPlanner, DeterministicAndAllocationFree) {
   }
   EXPECT_EQ(guard.allocations(), 0u) << guard.describe();
 }
+
+// The drone crosses the room north to south in front of the frontier (x = 16): the first
+// viewpoint of the best tour changes hands along the way. With the hysteresis the last goal
+// stays first while its tour is at most goal_hysteresis longer, so the goal changes less often,
+// and every hold is within that bound of the tour solved without it.
+TEST(GlobalPlanner, GoalHysteresisKeepsTheGoalWhileTheToursAreClose) {
+  Room f;
+  Global on, off;
+  const Vec3 home(2, 10, 3);
+  GlobalConfig c_on, c_off;
+  c_off.goal_hysteresis = 0.0;
+  ASSERT_GT(c_on.goal_hysteresis, 0.0);
+  on.gp.reset(home, {});
+  off.gp.reset(home, {});
+  on.gp.set_config(c_on);
+  off.gp.set_config(c_off);
+  fly(on.gp, f.map, home, Vec3(12, 17, 3));
+  fly(off.gp, f.map, home, Vec3(12, 17, 3));
+  int switches_on = 0, switches_off = 0, held = 0;
+  Vec3 goal_on = Vec3::Constant(-1), goal_off = Vec3::Constant(-1);
+  for (int k = 0; k <= 60; ++k) {
+    const Vec3 drone(12, 17.0 - 14.0 * k / 60.0, 3);
+    on.gp.observe_drone(f.map, drone);
+    off.gp.observe_drone(f.map, drone);
+    const GlobalOutput& a = on.gp.cycle(f.map, drone, {}, 0);
+    ASSERT_TRUE(a.have_goal);
+    if (a.goal != goal_on) ++switches_on;
+    goal_on = a.goal;
+    if (a.goal_held) ++held;
+    const GlobalOutput& b = off.gp.cycle(f.map, drone, {}, 0);
+    ASSERT_TRUE(b.have_goal);
+    EXPECT_FALSE(b.goal_held);
+    if (b.goal != goal_off) ++switches_off;
+    goal_off = b.goal;
+    if (a.goal_held) {
+      EXPECT_LE(a.tsp.length, b.tsp.length + c_on.goal_hysteresis + 1e-6) << k;
+    }
+  }
+  EXPECT_GT(switches_off, 2);
+  EXPECT_GT(held, 0);
+  EXPECT_LT(switches_on, switches_off);
+}

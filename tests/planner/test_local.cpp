@@ -79,3 +79,38 @@ TEST(LocalPlanner, TheWayHomeUnwindsAPillar) {
     EXPECT_EQ(s.end_contacts, 1u) << seed;
   }
 }
+
+// Objective (2): exploring, an option that needs more tether than L_MAX ranks after one that does
+// not, whatever f; when every option does, there is no plan (beyond the tether). On the way home
+// L_MAX does not refuse anything.
+TEST(LocalPlanner, ExploringBeyondLMaxIsRefused) {
+  Planner p;
+  OptionScore over = score(100.0, 0.0), within = score(400.0, 0.0);
+  over.over = true;
+  EXPECT_TRUE(p.local.ranks_before(within, over, false));
+  EXPECT_FALSE(p.local.ranks_before(over, within, false));
+  EXPECT_TRUE(p.local.ranks_before(over, within, true)) << "the way home: f alone";
+
+  Hall h;
+  const Vec3 home(2, 6, 2), goal(17, 6, 2);  // behind the pillar: ≥ 15 m of tether there
+  p.tether.reset(home);
+  LocalConfig c = p.local.config();
+  c.l_max = 30.0;
+  p.local.set_config(c);
+  const LocalPlan& ok = p.local.plan(h.map, p.tether, home, goal, false, 1);
+  ASSERT_TRUE(ok.ok);
+  EXPECT_FALSE(ok.beyond_tether);
+  EXPECT_LE(ok.options[static_cast<int>(ok.chosen)].max_length, 30.0);
+  c.l_max = 12.0;
+  p.local.set_config(c);
+  const LocalPlan& no = p.local.plan(h.map, p.tether, home, goal, false, 1);
+  EXPECT_FALSE(no.ok);
+  EXPECT_TRUE(no.beyond_tether);
+  for (const OptionScore& s : no.options)
+    if (s.built && s.ok) {
+      EXPECT_TRUE(s.over);
+    }
+  c.options = false;  // the T_G-only baselines fly unconstrained, as in the paper
+  p.local.set_config(c);
+  EXPECT_TRUE(p.local.plan(h.map, p.tether, home, goal, false, 1).ok);
+}

@@ -167,3 +167,39 @@ TEST(Roadmap, AttachmentSearchEndsAtTheLastBreadcrumbInReach) {
   r.rm.update_targets(f.map.xi(), vp + Vec3(1, 1, 1), vps, slot);
   EXPECT_NEAR(r.rm.cost(Roadmap::kDrone, slot[0]), std::sqrt(3.0), 1e-4);
 }
+
+// The drone circles a pillar without ever getting a breadcrumb spacing from the last breadcrumb:
+// by distance alone the chain would be home → back beside home, a chord through nothing that
+// unwinds nothing. With homotopic_chain a breadcrumb is left where the chord from the last one
+// would cut across the pillar, so every chord is in Ξ^E and the chain goes round it too.
+TEST(Roadmap, TheChainGoesRoundWhatTheDroneFlewRound) {
+  tape::test::PillarHall f;  // pillar (9..11, 5..7), eroded by 0.5 m
+  for (bool homotopic : {false, true}) {
+    RoadmapLimits l;
+    l.breadcrumb_spacing = 50.0;  // no breadcrumb by distance in this flight
+    l.homotopic_chain = homotopic;
+    Rm r(l);
+    const Vec3 start(7, 6, 2);
+    r.rm.reset(start);
+    const Vec3 loop[] = {start, Vec3(7, 3.5, 2), Vec3(13, 3.5, 2), Vec3(13, 8.5, 2), Vec3(7, 8.5, 2), Vec3(7, 6.2, 2)};
+    for (std::size_t i = 1; i < std::size(loop); ++i) fly(r.rm, f.map.xi(), loop[i - 1], loop[i], 0.07);
+    const auto chain = r.rm.nodes();
+    bool through_pillar = false;
+    for (std::size_t i = 1; i < chain.size(); ++i)
+      if (!f.map.xi().segment_free(chain[i - 1], chain[i])) through_pillar = true;
+    // The last chord, to the drone, counts too.
+    if (!f.map.xi().segment_free(chain[chain.size() - 1], loop[std::size(loop) - 1])) through_pillar = true;
+    if (homotopic) {
+      EXPECT_GE(r.rm.stats().homotopy_breadcrumbs, 3u);
+      EXPECT_FALSE(through_pillar);
+      // Round the pillar: the chain's length is about the loop's, not the 0.2 m between its ends.
+      double length = 0.0;
+      for (std::size_t i = 1; i < chain.size(); ++i) length += (chain[i] - chain[i - 1]).norm();
+      length += (loop[std::size(loop) - 1] - chain[chain.size() - 1]).norm();
+      EXPECT_GT(length, 14.0);
+    } else {
+      EXPECT_EQ(r.rm.stats().homotopy_breadcrumbs, 0u);
+      EXPECT_EQ(chain.size(), 1u) << "by distance alone: only the start";
+    }
+  }
+}

@@ -252,6 +252,7 @@ class FcEndpoint final : public PlannerEndpoint {
     diag_.retrace_fallbacks = d.retrace_fallbacks;
     diag_.goals_set_aside = d.goals_set_aside;
     diag_.goals_not_cleared = d.goals_not_cleared;
+    diag_.goals_beyond_tether = d.goals_beyond_tether;
     for (int i = 0; i < planner::kPathOptions; ++i) diag_.option_chosen[i] = d.option_chosen[i];
     diag_.map_changes = d.map_changes;
     diag_.setpoints_truncated = d.setpoints_truncated;

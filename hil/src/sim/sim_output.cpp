@@ -69,6 +69,7 @@ nlohmann::json to_json(const MissionResult& r) {
   j["retrace_fallbacks"] = d.retrace_fallbacks;
   j["goals_set_aside"] = d.goals_set_aside;
   j["goals_not_cleared"] = d.goals_not_cleared;
+  j["goals_beyond_tether"] = d.goals_beyond_tether;
   if (r.can)
     j["can"] = {{"holds", r.can_holds}, {"return_homes", r.can_return_homes}, {"reasons", r.can_reasons}};
   if (!r.fc.empty())

@@ -101,6 +101,7 @@ struct ExplorerDiagnostics {
   std::uint64_t plans_kept = 0;       // replans whose result lost to the path being flown
   std::uint64_t goals_set_aside = 0;   // no path found
   std::uint64_t goals_not_cleared = 0; // reached, but the cluster stayed
+  std::uint64_t goals_beyond_tether = 0; // … of goals_set_aside: every path there needs more than l_max
   std::uint64_t option_chosen[kPathOptions] = {};
   std::uint64_t map_changes = 0;
   std::uint64_t setpoints_truncated = 0;

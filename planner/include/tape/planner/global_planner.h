@@ -63,6 +63,12 @@ struct GlobalConfig {
   // lower tour estimate than all of them in slot order (bench_global).
   int visibility_checks = 1500;
   bool nearest_pairs_first = true;
+  // Goal hysteresis, metres: when the solved tour starts elsewhere, the TSP is solved a second
+  // time with the last goal first (same budget), and that tour is kept if it is at most this much
+  // longer. The estimates jitter by about a metre as the drone moves (its join to the roadmap
+  // changes), and two nearly equal tours that start at different goals would otherwise take
+  // turns every few cycles with the drone stopped between them. ≤ 0: off.
+  double goal_hysteresis = 2.0;
 
   // The defaults before the global cycle's speed-up (bench_global --compare measures against it).
   static GlobalConfig legacy() {
@@ -71,6 +77,7 @@ struct GlobalConfig {
     c.incremental_clusters = false;
     c.visibility_checks = 3000;
     c.nearest_pairs_first = false;
+    c.goal_hysteresis = 0.0;
     return c;
   }
 };
@@ -96,6 +103,7 @@ struct GlobalOutput {
   std::uint32_t out_of_tether = 0;    // reachable but farther from home than the tether allows
   std::uint32_t map_changes = 0;      // applied this cycle
   bool idle = false;                  // an idle cycle: the last tour kept (GlobalConfig::idle_move)
+  bool goal_held = false;             // the last goal kept first (GlobalConfig::goal_hysteresis)
   TspResult tsp;
 };
 
@@ -137,6 +145,8 @@ class GlobalPlanner {
 
  private:
   bool idle(const Vec3& drone, bool map_changed) const;
+  // GlobalConfig::goal_hysteresis: a second solve with the last goal first, kept if not much longer.
+  void hold_goal(int n, const TspWarmStart& warm, const TspBudget& budget);
 
   GlobalLimits limits_{};
   GlobalConfig config_{};
@@ -152,7 +162,10 @@ class GlobalPlanner {
   rt::BoundedVector<std::int32_t> node_id_;       // TSP node → stable ID
   rt::BoundedVector<std::int32_t> order_;
   rt::BoundedVector<std::int32_t> prev_order_ids_;
+  rt::BoundedVector<std::int32_t> held_;           // hold_goal()'s order
+  std::int32_t prev_goal_id_ = -1;          // node ID of the last goal (−1: none)
   float* cost_ = nullptr;                   // max_nodes²
+  float* drone_row_ = nullptr;              // max_nodes: hold_goal()'s copy of the drone's costs
   std::uint64_t cycle_index_ = 0;
   std::uint64_t solved_cycle_ = 0;  // the last full cycle
   Vec3 solved_at_ = Vec3::Zero();   // … and the drone's position then

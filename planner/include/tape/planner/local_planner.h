@@ -60,6 +60,12 @@ struct LocalConfig {
   // home wrapped round something) ranks after every option that brings the tether home, whatever
   // their f: the mission is drone and tether home. Paper: f alone (k3·L).
   double rth_recover_length = 2.0;
+  // The paper's objective (2): while exploring, an option predicted to need more tether than
+  // this on its way (max L) ranks after every option that does not, and if every option does,
+  // there is no plan to the goal (LocalPlan::beyond_tether: the goal is out of the tether's
+  // reach from here). Only with the options (the T_G-only baselines fly unconstrained, as in
+  // the paper's comparison); never on the way home.
+  double l_max = 1e9;
   RrtConfig rrt;
   RopeConfig rope;
   // Tether predictions fly each option in steps of this many voxels (the sweeps between steps are
@@ -75,6 +81,7 @@ struct OptionScore {
   double end_length = 0.0;  // tether at its end
   std::uint32_t end_contacts = 0;
   double f = 0.0;
+  bool over = false;        // max_length > LocalConfig::l_max (with the options; counts only exploring)
 };
 
 struct LocalPlan {
@@ -86,6 +93,7 @@ struct LocalPlan {
   std::uint32_t snap_failures = 0;  // contact points without a Ξ^E stand-in: T_CPG not built
   std::uint32_t predictions_shared = 0;  // options identical to an earlier one: its score reused
   std::uint32_t retrace_failures = 0;    // on the way home: the reversed flight could not be used
+  bool beyond_tether = false;  // not ok because every option found needs more than l_max
 };
 
 class LocalPlanner {
@@ -109,7 +117,8 @@ class LocalPlanner {
 
   // On the way home (rth), s is predicted to bring the tether home too (always true otherwise).
   bool recovers(const OptionScore& s, bool rth) const;
-  // a is preferred to b: recovers() first, then f lower by more than the relative margin.
+  // a is preferred to b: within l_max first (exploring), recovers() first (on the way home), then
+  // f lower by more than the relative margin.
   bool ranks_before(const OptionScore& a, const OptionScore& b, bool rth, double margin = 0.0) const;
 
   std::span<const Vec3> path() const { return paths_[static_cast<int>(result_.chosen)].span(); }

@@ -46,6 +46,9 @@ struct RoadmapLimits {
   int rows_per_cycle = 6;            // Dijkstra refreshes of stale viewpoint rows per cycle
   int attach_checks_per_cycle = 3000;  // visibility checks for attachments per cycle
   int forget_after_cycles = 50;      // a slot unseen this long is freed
+  // A breadcrumb also where the chord from the last one would cut across what the drone flew
+  // round (one triangle check per observe_drone): the chain stays homotopic to the flight.
+  bool homotopic_chain = true;
 };
 
 inline constexpr float kUnreachable = 1e30f;
@@ -57,6 +60,7 @@ struct RoadmapStats {
   std::uint64_t dijkstras = 0;
   std::uint64_t visibility_checks = 0;
   std::uint64_t nodes_refused = 0;   // breadcrumbs not added: max_nodes reached
+  std::uint64_t homotopy_breadcrumbs = 0;  // … added by RoadmapLimits::homotopic_chain
   std::uint64_t slots_evicted = 0;   // slots reused while still remembered
   std::uint64_t edges_removed = 0;   // edges that left Ξ^E
   std::uint32_t stale_rows = 0;      // rows older than the graph after this cycle's budget
@@ -70,8 +74,10 @@ class Roadmap {
   // Starts a mission: home is breadcrumb 0.
   void reset(const Vec3& home);
 
-  // Adds a breadcrumb when the drone is breadcrumb_spacing from the last one and joins it to the
-  // breadcrumbs it sees. `xi` is the Ξ^E view. O(nodes) distance tests + O(max_degree) visibility.
+  // Adds a breadcrumb when the drone is breadcrumb_spacing from the last one, or at its last
+  // position when the triangle from the last breadcrumb over the move is not in Ξ^E
+  // (homotopic_chain), and joins it to the breadcrumbs it sees. `xi` is the Ξ^E view.
+  // O(nodes) distance tests + O(max_degree) visibility + one triangle check.
   void observe_drone(const CollisionSpace& xi, const Vec3& drone);
   // Metres flown since the last breadcrumb (the chain edge's weight when the next one is added).
   double flown_since_breadcrumb() const { return flown_since_; }
@@ -114,6 +120,7 @@ class Roadmap {
   const RoadmapLimits& limits() const { return limits_; }
 
  private:
+  void add_breadcrumb(const CollisionSpace& xi, const Vec3& at);
   struct Slot {
     Vec3 pos = Vec3::Zero();
     bool alive = false;
