@@ -120,7 +120,13 @@ void GlobalPlanner::hold_goal(int n, const TspWarmStart& warm, const TspBudget& 
       cost_[kDroneNode * n + j] += kBarred;
       cost_[j * n + kDroneNode] += kBarred;
     }
-  const TspResult held = tsp_.solve_open(cost_, n, kDroneNode, kHomeNode, warm, budget, held_.data());
+  // The warm tour had the last goal first: the warm-start kicks only, whatever is new.
+  TspBudget b = budget;
+  if (b.warm_kicks >= 0) {
+    b.max_kicks = std::min(b.max_kicks, b.warm_kicks);
+    b.warm_kicks = -1;
+  }
+  const TspResult held = tsp_.solve_open(cost_, n, kDroneNode, kHomeNode, warm, b, held_.data());
   for (int j = 0; j < n; ++j) {
     cost_[kDroneNode * n + j] = drone_row_[j];
     cost_[j * n + kDroneNode] = drone_row_[j];

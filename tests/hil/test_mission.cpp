@@ -101,3 +101,21 @@ TEST(Mission, BadConfigurationsNameTheirField) {
   EXPECT_FALSE(Mission::create(c, &err));
   EXPECT_NE(err.find("unknown world 'no-such-world'"), std::string::npos) << err;
 }
+
+// L_MAX as a constraint (objective (2)): with a short tether the planner explores what it can
+// reach, refuses goals beyond it and comes home; the tether model never goes much past L_MAX
+// (only by what the predictions did not foresee).
+TEST(Mission, AShortTetherIsNeverExceeded) {
+  MissionConfig c = short_mission(2);
+  c.l_max = 15.0;
+  c.max_time = 400.0;
+  auto m = make(c);
+  ASSERT_TRUE(m);
+  const auto& r = m->run();
+  EXPECT_EQ(r.l_max_m, 15.0);
+  EXPECT_GT(r.diagnostics.goals_beyond_tether, 0u);
+  EXPECT_LE(r.model_max_tether_m, 15.0 * 1.05);
+  EXPECT_LE(r.max_tether_m, 15.0 * 1.05);
+  EXPECT_TRUE(r.returned_home) << r.end_state;
+  EXPECT_LT(r.explored_fraction, 0.9) << "the rest is out of reach";
+}

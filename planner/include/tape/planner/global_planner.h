@@ -64,7 +64,7 @@ struct GlobalConfig {
   int visibility_checks = 1500;
   bool nearest_pairs_first = true;
   // Goal hysteresis, metres: when the solved tour starts elsewhere, the TSP is solved a second
-  // time with the last goal first (same budget), and that tour is kept if it is at most this much
+  // time with the last goal first (tsp_warm_kicks), and that tour is kept if it is at most this much
   // longer. The estimates jitter by about a metre as the drone moves (its join to the roadmap
   // changes), and two nearly equal tours that start at different goals would otherwise take
   // turns every few cycles with the drone stopped between them. ≤ 0: off.
