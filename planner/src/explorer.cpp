@@ -58,6 +58,7 @@ void Explorer::plan(rt::MemoryPlan& plan, const ExplorerLimits& l) {
   GlobalPlanner::plan(plan, l.global);
   LocalPlanner::plan(plan, l.local);
   TetherModel::plan(plan, l.tether);
+  plan.add<Vec3>("explorer.way_home", l.global.roadmap.max_nodes + kMaxVias);
   plan.add<VoxelChange>("explorer.batch", l.max_changes_per_cycle);
   plan.add<Vec3>("explorer.path", l.local.max_path_points);
 }
@@ -67,9 +68,11 @@ bool Explorer::init(rt::Carver& c, const ExplorerLimits& l) {
   if (!map_.init(c, l.map) || !global_.init(c, l.global) || !local_.init(c, l.local) ||
       !tether_.init(c, l.tether))
     return false;
+  auto* wh = c.take<Vec3>("explorer.way_home", l.global.roadmap.max_nodes + kMaxVias);
   auto* b = c.take<VoxelChange>("explorer.batch", l.max_changes_per_cycle);
   auto* p = c.take<Vec3>("explorer.path", l.local.max_path_points);
   if (!c.ok()) return false;
+  way_home_.init(wh, l.global.roadmap.max_nodes + kMaxVias);
   batch_.init(b, l.max_changes_per_cycle);
   path_.init(p, l.local.max_path_points);
   return true;
@@ -96,6 +99,9 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   lc.retrace_home = config.retrace_home;
   local_.set_config(lc);
   tether_.reset(home);
+  rth_tracking_ = false;
+  rth_vias_.clear();
+  last_pos_ = home;
   path_.clear();
   path_next_ = 0;
   state_ = MissionState::kExplore;
@@ -144,6 +150,45 @@ const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::Pha
   return g;
 }
 
+void Explorer::follow_way_home(const Vec3& prev, const Vec3& pos) {
+  if (state_ != MissionState::kReturnHome) {
+    rth_tracking_ = false;
+    return;
+  }
+  const auto crumbs = global_.roadmap().nodes();
+  if (!rth_tracking_) {  // the way home begins here: the chain so far (homotopic to the flight)
+    rth_tracking_ = true;
+    rth_k_ = crumbs.size() - 1;
+    rth_vias_.clear();
+    return;
+  }
+  const CollisionSpace& xi = map_.xi();
+  auto top = [&]() -> const Vec3& { return rth_vias_.empty() ? crumbs[rth_k_] : rth_vias_.back(); };
+  // The chord from the drone to the next point stays homotopic to the way flown since while the
+  // triangle over the last move is free; where it is not, the last position is kept as a via
+  // (full: the chain alone, as without tracking, but the tether may then stay wrapped).
+  if ((pos - prev).norm() > 1e-9 && !xi.triangle_free(top(), prev, pos) && !rth_vias_.full()) rth_vias_.push_back(prev);
+  // Passed points come off while the triangle from the drone over them is free (the fan rule).
+  for (int step = 0; step < 16; ++step) {
+    const Vec3& t0 = top();
+    const bool via = !rth_vias_.empty();
+    if (!via && rth_k_ == 0) break;
+    const Vec3& t1 = via ? (rth_vias_.size() > 1 ? rth_vias_[rth_vias_.size() - 2] : crumbs[rth_k_]) : crumbs[rth_k_ - 1];
+    if ((t1 - pos).norm() > 20.0 || !xi.triangle_free(pos, t0, t1)) break;
+    if (via) rth_vias_.pop_back();
+    else --rth_k_;
+  }
+}
+
+std::span<const Vec3> Explorer::way_home() {
+  const auto crumbs = global_.roadmap().nodes();
+  if (!rth_tracking_) return crumbs;
+  way_home_.clear();
+  for (std::size_t i = 0; i <= rth_k_ && i < crumbs.size(); ++i) way_home_.push_back(crumbs[i]);
+  for (const Vec3& v : rth_vias_) way_home_.push_back(v);
+  return way_home_.span();
+}
+
 bool Explorer::path_ahead_free(const Vec3& pos) const {
   // The stretch the drone flies next, up to `lookahead` metres.
   double left = config_.lookahead;
@@ -190,6 +235,8 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
   // Alg. 1 with the newest pose, and the breadcrumbs of the flown path.
   tether_.update(map_.obstacles(), pos);
   global_.observe_drone(map_, pos);
+  follow_way_home(last_pos_, pos);
+  last_pos_ = pos;
   if (tether_.contact_count() > diag_.contacts_max)
     diag_.contacts_max = static_cast<std::uint32_t>(tether_.contact_count());
   probe.mark(static_cast<int>(LocalPhase::kTether));
@@ -245,7 +292,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
                           path_next_ < path_.size();
     const Vec3 target = rth ? home_ : goal_;
     const LocalPlan& lp = local_.plan(map_, tether_, pos, target, rth, config_.seed ^ (diag_.local_cycles << 20),
-                                      global_.roadmap().nodes());
+                                      rth ? way_home() : global_.roadmap().nodes());
     ++diag_.replans;
     out_.replanned = true;
     need_plan_ = false;

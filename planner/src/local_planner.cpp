@@ -111,6 +111,16 @@ void LocalPlanner::score_path(const PlannerMap& map, const TetherModel& tether, 
   if (!pr.ok) s.ok = false;
 }
 
+bool LocalPlanner::loop_contractible(const PlannerMap& map, std::span<const Vec3> bridge) {
+  // A string from the bridge's start taut to its end, then carried back along the bridge: it
+  // comes off (length ~0) exactly when the chord and the bridge go the same way round.
+  if (bridge.size() < 2) return true;
+  scratch_.reset(bridge.front());
+  scratch_.update(map.obstacles(), bridge.back());
+  for (std::size_t k = bridge.size() - 1; k-- > 0;) scratch_.update(map.obstacles(), bridge[k]);
+  return !scratch_.degraded() && scratch_.length() <= map.grid().resolution;
+}
+
 bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, const Vec3& home,
                                  std::span<const Vec3> flight, std::uint64_t seed, Path& out) {
   retrace_.clear();
@@ -120,10 +130,14 @@ bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, con
     const Vec3& q = flight[i];
     if ((q - retrace_.back()).norm() < 1e-9) continue;
     if (!map.xi().segment_free(retrace_.back(), q)) {
-      // Ξ^E lost voxels along this chord since it was flown: bridged by a short query.
-      if (!rope_query(map, retrace_.back(), q, seed, (static_cast<std::uint64_t>(PathOption::kCPGt) << 32) + 0x100000 + i, piece_) ||
-          !append(retrace_, piece_.span()))
-        return false;
+      // Ξ^E lost voxels along this chord since it was flown: bridged by a short query, on the
+      // chord's side of whatever is there (else the tether stays wrapped round it).
+      bool bridged = false;
+      for (std::uint64_t t = 0; t < kBridgeTries && !bridged; ++t)
+        bridged = rope_query(map, retrace_.back(), q, seed,
+                             (static_cast<std::uint64_t>(PathOption::kCPGt) << 32) + 0x100000 + 4 * i + t, piece_) &&
+                  loop_contractible(map, piece_.span());
+      if (!bridged || !append(retrace_, piece_.span())) return false;
       continue;
     }
     if (!retrace_.push_back(q)) return false;
@@ -131,9 +145,21 @@ bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, con
   if ((retrace_.back() - home).norm() > 1e-9 &&
       (!map.xi().segment_free(retrace_.back(), home) || !retrace_.push_back(home)))
     return false;
-  if (tether_shortcut(map.xi(), retrace_.span(), shortcut_model_, out).ok) return true;
-  // The shortcut's model could not hold it (more corners than its capacity): the flight as it is.
-  return path_free(map.xi(), retrace_.span()) && out.assign(retrace_.span());
+  // Shortened by a fan, not the tether shortcut: the string pull in Ξ^E cut across what the
+  // flight went round (stope-incline seed 2: the raw chain brought the tether home, its tether
+  // shortcut predicted 49 m left). From an anchor, a vertex is skipped while the triangle from
+  // the anchor over the next edge is in Ξ^E: the chord then sweeps the skipped stretch, so the
+  // result goes round everything the flight went round. One triangle check per vertex.
+  const auto r = retrace_.span();
+  out.clear();
+  if (!out.push_back(r[0])) return false;
+  Vec3 anchor = r[0];
+  for (std::size_t j = 1; j + 1 < r.size(); ++j) {
+    if ((r[j + 1] - anchor).norm() <= kFanReach && map.xi().triangle_free(anchor, r[j], r[j + 1])) continue;
+    if (!out.push_back(r[j])) return false;
+    anchor = r[j];
+  }
+  return out.push_back(r[r.size() - 1]);
 }
 
 const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& tether, const Vec3& current,

@@ -152,6 +152,8 @@ class Explorer {
   void adopt(std::span<const Vec3> p);
   void retrace_home(const Vec3& pos);
   void emit_setpoints(const Vec3& pos);
+  void follow_way_home(const Vec3& prev, const Vec3& pos);
+  std::span<const Vec3> way_home();
 
   ExplorerLimits limits_{};
   ExplorerConfig config_{};
@@ -159,6 +161,16 @@ class Explorer {
   GlobalPlanner global_;
   LocalPlanner local_;
   TetherModel tether_;
+  // The way home (the retrace): the breadcrumbs up to rth_k_ (those laid before the way home
+  // began, less the ones already passed), then rth_vias_, the drone's positions where the chord
+  // to the next point would have cut across something on the way. Home first, drone side last:
+  // flown reversed it goes round everything the flight went round (follow_way_home()).
+  static constexpr std::size_t kMaxVias = 64;
+  bool rth_tracking_ = false;
+  std::size_t rth_k_ = 0;
+  rt::FixedVector<Vec3, kMaxVias> rth_vias_;
+  Vec3 last_pos_ = Vec3::Zero();
+  rt::BoundedVector<Vec3> way_home_;
   rt::BoundedVector<VoxelChange> batch_;
   rt::BoundedVector<Vec3> path_;
   std::size_t path_next_ = 0;

@@ -17,11 +17,15 @@
 // path-segment end.
 //
 // On the way home T^t_CPG is not assembled through the contacts: their Ξ^E stand-ins can fall on
-// the far side of thin rock, and its prediction then stays wrapped. It is the tether shortcut of
-// the flown path reversed (the drone, the breadcrumbs back to home): homotopic to the flight
-// reversed by construction, so drone and tether come home together, and taut (about the length of
-// the tether). A breadcrumb chord no longer in Ξ^E is bridged by RRT-Rope; if that fails, or the
-// shortcut does, the option is not built (counted in retrace_failures).
+// the far side of thin rock, and its prediction then stays wrapped. It is the flown path reversed
+// (the drone, the breadcrumbs back to home) shortened by a fan: from an anchor, a point is skipped
+// while the triangle from the anchor over the next edge is in Ξ^E, so the chord sweeps what it
+// skips and the path goes round everything the flight went round; drone and tether come home
+// together. (The tether shortcut, a string pulled in Ξ^E, is tauter but was measured to cut
+// across: stope-incline seed 2, 49 m left at home against 0 m for the chain it shortened.) A
+// breadcrumb chord no longer in Ξ^E is bridged by RRT-Rope, a bridge kept only if it goes round
+// the way the chord does (loop_contractible, up to kBridgeTries seeds); if none does, the option
+// is not built (counted in retrace_failures).
 //
 // Pure and deterministic: RRT randomness from rt::Rng(seed, option) streams. Memory: fixed path
 // buffers from the plan. Time: up to 4 + contacts RRT-Rope queries, 2 rope shortcuts, 2 tether
@@ -105,8 +109,9 @@ class LocalPlanner {
 
   // Plans from `current` to `goal` (rth: the goal is home). `tether` is the model of the tether
   // flown so far (its home is CP_1). The chosen path starts at `current` and ends at `goal`.
-  // `flight`: breadcrumbs of the flown path in flight order, home first (Roadmap::nodes()); on
-  // the way home T^t_CPG is the tether shortcut of the flight reversed (see the file comment).
+  // `flight`: breadcrumbs of the flown path in flight order, home first (Roadmap::nodes(), or on
+  // the way home Explorer's way home); on the way home T^t_CPG is the flight reversed, shortened
+  // by a fan (see the file comment).
   const LocalPlan& plan(const PlannerMap& map, const TetherModel& tether, const Vec3& current,
                         const Vec3& goal, bool rth, std::uint64_t seed,
                         std::span<const Vec3> flight = {});
@@ -132,6 +137,10 @@ class LocalPlanner {
   void score(const PlannerMap& map, const TetherModel& tether, PathOption o);
   void score_path(const PlannerMap& map, const TetherModel& tether, std::span<const Vec3> p, OptionScore& s);
   bool snap(const PlannerMap& map, const Vec3& p, Vec3* out) const;
+  // The bridge (a path from a to b) goes round obstacles the way the chord a→b does. Uses scratch_.
+  bool loop_contractible(const PlannerMap& map, std::span<const Vec3> bridge);
+  static constexpr std::uint64_t kBridgeTries = 4;  // RRT-Rope seeds per retrace bridge
+  static constexpr double kFanReach = 20.0;          // metres: longest chord of the retrace's fan
   bool build_retrace(const PlannerMap& map, const Vec3& current, const Vec3& home,
                      std::span<const Vec3> flight, std::uint64_t seed, Path& out);
 
