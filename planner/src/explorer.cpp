@@ -152,7 +152,7 @@ const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::Pha
 
 void Explorer::follow_way_home(const Vec3& prev, const Vec3& pos) {
   if (state_ != MissionState::kReturnHome) {
-    rth_tracking_ = false;
+    if (state_ == MissionState::kExplore) rth_tracking_ = false;  // a hold keeps the progress
     return;
   }
   const auto crumbs = global_.roadmap().nodes();
