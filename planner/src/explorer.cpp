@@ -99,7 +99,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   lc.retrace_home = config.retrace_home;
   local_.set_config(lc);
   tether_.reset(home);
-  rth_tracking_ = false;
+  rth_tracking_ = rth_given_up_ = false;
   rth_vias_.clear();
   last_pos_ = home;
   path_.clear();
@@ -152,9 +152,10 @@ const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::Pha
 
 void Explorer::follow_way_home(const Vec3& prev, const Vec3& pos) {
   if (state_ != MissionState::kReturnHome) {
-    if (state_ == MissionState::kExplore) rth_tracking_ = false;  // a hold keeps the progress
+    if (state_ == MissionState::kExplore) rth_tracking_ = rth_given_up_ = false;  // a hold keeps the progress
     return;
   }
+  if (rth_given_up_) return;
   const auto crumbs = global_.roadmap().nodes();
   if (!rth_tracking_) {  // the way home begins here: the chain so far (homotopic to the flight)
     rth_tracking_ = true;
@@ -165,16 +166,24 @@ void Explorer::follow_way_home(const Vec3& prev, const Vec3& pos) {
   const CollisionSpace& xi = map_.xi();
   auto top = [&]() -> const Vec3& { return rth_vias_.empty() ? crumbs[rth_k_] : rth_vias_.back(); };
   // The chord from the drone to the next point stays homotopic to the way flown since while the
-  // triangle over the last move is free; where it is not, the last position is kept as a via
-  // (full: the chain alone, as without tracking, but the tether may then stay wrapped).
-  if ((pos - prev).norm() > 1e-9 && !xi.triangle_free(top(), prev, pos) && !rth_vias_.full()) rth_vias_.push_back(prev);
+  // triangle over the last move is free; where it is not, the last position is kept as a via.
+  // With the vias full, the progress is given up: the whole chain again (homotopic, but it
+  // leads back along the breadcrumbs laid on the way home), counted in way_home_overflows.
+  if ((pos - prev).norm() > 1e-9 && !xi.triangle_free(top(), prev, pos)) {
+    if (rth_vias_.full()) {
+      ++diag_.way_home_overflows;
+      rth_given_up_ = true;
+      return;
+    }
+    rth_vias_.push_back(prev);
+  }
   // Passed points come off while the triangle from the drone over them is free (the fan rule).
   for (int step = 0; step < 16; ++step) {
     const Vec3& t0 = top();
     const bool via = !rth_vias_.empty();
     if (!via && rth_k_ == 0) break;
     const Vec3& t1 = via ? (rth_vias_.size() > 1 ? rth_vias_[rth_vias_.size() - 2] : crumbs[rth_k_]) : crumbs[rth_k_ - 1];
-    if ((t1 - pos).norm() > 20.0 || !xi.triangle_free(pos, t0, t1)) break;
+    if ((t1 - pos).norm() > LocalPlanner::kFanReach || !xi.triangle_free(pos, t0, t1)) break;
     if (via) rth_vias_.pop_back();
     else --rth_k_;
   }
@@ -182,7 +191,7 @@ void Explorer::follow_way_home(const Vec3& prev, const Vec3& pos) {
 
 std::span<const Vec3> Explorer::way_home() {
   const auto crumbs = global_.roadmap().nodes();
-  if (!rth_tracking_) return crumbs;
+  if (!rth_tracking_ || rth_given_up_) return crumbs;
   way_home_.clear();
   for (std::size_t i = 0; i <= rth_k_ && i < crumbs.size(); ++i) way_home_.push_back(crumbs[i]);
   for (const Vec3& v : rth_vias_) way_home_.push_back(v);

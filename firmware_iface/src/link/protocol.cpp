@@ -343,6 +343,7 @@ std::size_t encode(const Output& m, std::uint32_t seq, std::uint8_t* buf, std::s
   w.u64(d.goals_set_aside);
   w.u64(d.goals_not_cleared);
   w.u64(d.goals_beyond_tether);
+  w.u64(d.way_home_overflows);
   for (std::uint64_t v : d.option_chosen) w.u64(v);
   w.u64(d.map_changes);
   w.u64(d.setpoints_truncated);
@@ -386,6 +387,7 @@ DecodeError decode(const std::uint8_t* p, std::size_t n, Output* m) {
   d.goals_set_aside = r.u64();
   d.goals_not_cleared = r.u64();
   d.goals_beyond_tether = r.u64();
+  d.way_home_overflows = r.u64();
   for (std::uint64_t& v : d.option_chosen) v = r.u64();
   d.map_changes = r.u64();
   d.setpoints_truncated = r.u64();

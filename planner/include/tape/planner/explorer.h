@@ -102,6 +102,7 @@ struct ExplorerDiagnostics {
   std::uint64_t goals_set_aside = 0;   // no path found
   std::uint64_t goals_not_cleared = 0; // reached, but the cluster stayed
   std::uint64_t goals_beyond_tether = 0; // … of goals_set_aside: every path there needs more than l_max
+  std::uint64_t way_home_overflows = 0;  // the way home's vias full: its progress given up (kMaxVias)
   std::uint64_t option_chosen[kPathOptions] = {};
   std::uint64_t map_changes = 0;
   std::uint64_t setpoints_truncated = 0;
@@ -167,6 +168,7 @@ class Explorer {
   // flown reversed it goes round everything the flight went round (follow_way_home()).
   static constexpr std::size_t kMaxVias = 64;
   bool rth_tracking_ = false;
+  bool rth_given_up_ = false;  // the vias overflowed: the whole chain for the rest of the way home
   std::size_t rth_k_ = 0;
   rt::FixedVector<Vec3, kMaxVias> rth_vias_;
   Vec3 last_pos_ = Vec3::Zero();

@@ -102,6 +102,8 @@ struct LocalPlan {
 
 class LocalPlanner {
  public:
+  static constexpr double kFanReach = 20.0;  // metres: longest chord of the retrace's fan
+
   static void plan(rt::MemoryPlan& plan, const LocalLimits& l);
   bool init(rt::Carver& carver, const LocalLimits& l);
   void set_config(const LocalConfig& c) { config_ = c; }
@@ -140,7 +142,6 @@ class LocalPlanner {
   // The bridge (a path from a to b) goes round obstacles the way the chord a→b does. Uses scratch_.
   bool loop_contractible(const PlannerMap& map, std::span<const Vec3> bridge);
   static constexpr std::uint64_t kBridgeTries = 4;  // RRT-Rope seeds per retrace bridge
-  static constexpr double kFanReach = 20.0;          // metres: longest chord of the retrace's fan
   bool build_retrace(const PlannerMap& map, const Vec3& current, const Vec3& home,
                      std::span<const Vec3> flight, std::uint64_t seed, Path& out);
 

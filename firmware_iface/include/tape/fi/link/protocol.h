@@ -130,6 +130,7 @@ inline constexpr std::uint8_t kMaxOutputStatus = 3;
 struct Diagnostics {  // planner::ExplorerDiagnostics on the wire
   std::uint64_t local_cycles = 0, global_cycles = 0, replans = 0, plan_failures = 0;
   std::uint64_t retrace_fallbacks = 0, goals_set_aside = 0, goals_not_cleared = 0, goals_beyond_tether = 0;
+  std::uint64_t way_home_overflows = 0;
   std::uint64_t option_chosen[5] = {};
   std::uint64_t map_changes = 0, setpoints_truncated = 0;
   std::uint32_t contacts_max = 1;
@@ -220,7 +221,7 @@ inline constexpr std::size_t kHelloPayload = 144;
 inline constexpr std::size_t kHelloAckPayload = 8 + kReasonLen + kSoftwareLen;
 inline constexpr std::size_t kPosePayload = 48;
 inline constexpr std::size_t kMapChangesFixed = 16;
-inline constexpr std::size_t kOutputFixed = 240;
+inline constexpr std::size_t kOutputFixed = 248;
 inline constexpr std::size_t kHistRequestPayload = 8;
 inline constexpr std::size_t kHistFixed = 12;
 inline constexpr std::size_t kByePayload = 8;
