@@ -90,6 +90,7 @@ void GlobalPlanner::reset(const Vec3& home, const FrontierFilters& filters) {
   frontier_.invalidate();
   prev_order_ids_.clear();
   prev_goal_id_ = -1;
+  goal_switches_ = 0;
   cycle_index_ = 0;
   solved_cycle_ = 0;
   dirty_ = true;
@@ -109,6 +110,14 @@ void GlobalPlanner::hold_goal(int n, const TspWarmStart& warm, const TspBudget& 
   if (config_.goal_hysteresis <= 0.0 || prev_goal_id_ < 0) return;
   int g = 2;  // the last goal's node, if it is still in the tour
   while (g < n && node_id_[static_cast<std::size_t>(g)] != prev_goal_id_) ++g;
+  if (g >= n) goal_switches_ = 0;  // reached and cleared, or set aside: a fresh choice
+  // The margin doubles with every switch away from a goal still in the tour (up to 2^5): the
+  // local planner's detours for the tether are not in the estimates, so the drone can fly a
+  // detour towards one goal, find the other cheaper from there, and the same back (measured:
+  // stope-narrow seed 1, two goals 10 m apart in turns for 2000 s). A switch that saves more
+  // than the margin still happens; each one makes the next one dearer.
+  const double margin = config_.goal_hysteresis * static_cast<double>(1 << std::min(goal_switches_, 5));
+  out_.goal_margin = margin;
   if (g >= n || order_[1] == g) return;
   // The best tour with the last goal first: the same solve with every other first leg made
   // prohibitively long (the drone's row and column; the edge to home is the path's fixed one).
@@ -131,7 +140,10 @@ void GlobalPlanner::hold_goal(int n, const TspWarmStart& warm, const TspBudget& 
     cost_[kDroneNode * n + j] = drone_row_[j];
     cost_[j * n + kDroneNode] = drone_row_[j];
   }
-  if (!held.ok() || held_[1] != g || held.length > out_.tsp.length + config_.goal_hysteresis) return;
+  if (!held.ok() || held_[1] != g || held.length > out_.tsp.length + margin) {
+    ++goal_switches_;
+    return;
+  }
   for (int i = 0; i < n; ++i) order_[static_cast<std::size_t>(i)] = held_[static_cast<std::size_t>(i)];
   out_.tsp.length = held.length;
   out_.goal_held = true;
@@ -256,6 +268,7 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
     out_.tour_length = static_cast<double>(cost_[kDroneNode * n + kHomeNode]);
     prev_order_ids_.clear();
     prev_goal_id_ = -1;
+    goal_switches_ = 0;
     probe.mark(static_cast<int>(GlobalPhase::kTsp));
     return out_;
   }

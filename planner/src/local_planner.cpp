@@ -201,11 +201,15 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
         }
       }
     }
-    // Lines 9-14: T_CPG and T^t_CPG back through the contact points, CP_n first.
+    // Lines 9-14: T_CPG and T^t_CPG back through the contact points, CP_n first. They end with
+    // τ2: without it they would end at home, not at the goal (and win on f, being shorter: the
+    // drone flew home and back for 600 s on stope-narrow seed 1), so they fail with it.
     if (contacts.size() > 1) {
       OptionScore& cpg = result_.options[static_cast<int>(PathOption::kCPG)];
       OptionScore& cpgt = result_.options[static_cast<int>(PathOption::kCPGt)];
       cpg.built = cpgt.built = true;
+    }
+    if (contacts.size() > 1 && tau2_ok) {
       chain_.clear();
       chain_.push_back(current);
       bool ok = true;

@@ -203,10 +203,53 @@ TEST(GlobalPlanner, GoalHysteresisKeepsTheGoalWhileTheToursAreClose) {
     if (b.goal != goal_off) ++switches_off;
     goal_off = b.goal;
     if (a.goal_held) {
-      EXPECT_LE(a.tsp.length, b.tsp.length + c_on.goal_hysteresis + 1e-6) << k;
+      EXPECT_LE(a.tsp.length, b.tsp.length + a.goal_margin + 1e-6) << k;
+      EXPECT_LE(a.goal_margin, 32.0 * c_on.goal_hysteresis) << k;
     }
   }
   EXPECT_GT(switches_off, 2);
   EXPECT_GT(held, 0);
   EXPECT_LT(switches_on, switches_off);
+}
+
+// The drone flying to and fro between the same goals (as on a detour the estimates do not see):
+// every switch away from a goal still in the tour doubles the margin, so the switches die out,
+// while without the hysteresis they go on at every pass.
+TEST(GlobalPlanner, GoalSwitchesBackAndForthDieOut) {
+  Room f;
+  Global on, off;
+  const Vec3 home(2, 10, 3);
+  GlobalConfig c_on, c_off;
+  c_off.goal_hysteresis = 0.0;
+  on.gp.reset(home, {});
+  off.gp.reset(home, {});
+  on.gp.set_config(c_on);
+  off.gp.set_config(c_off);
+  fly(on.gp, f.map, home, Vec3(12, 17, 3));
+  fly(off.gp, f.map, home, Vec3(12, 17, 3));
+  int first_on = 0, last_on = 0, first_off = 0, last_off = 0;
+  Vec3 goal_on = Vec3::Constant(-1), goal_off = Vec3::Constant(-1);
+  double margin = 0.0;
+  constexpr int kPasses = 8;
+  for (int pass = 0; pass < kPasses; ++pass)
+    for (int k = 0; k <= 60; ++k) {
+      const double s = pass % 2 ? 1.0 - k / 60.0 : k / 60.0;
+      const Vec3 drone(12, 17.0 - 14.0 * s, 3);
+      on.gp.observe_drone(f.map, drone);
+      off.gp.observe_drone(f.map, drone);
+      const GlobalOutput& a = on.gp.cycle(f.map, drone, {}, 0);
+      const GlobalOutput& b = off.gp.cycle(f.map, drone, {}, 0);
+      ASSERT_TRUE(a.have_goal && b.have_goal);
+      if (a.goal != goal_on) ++(pass < 2 ? first_on : last_on);
+      if (b.goal != goal_off) ++(pass < 2 ? first_off : last_off);
+      goal_on = a.goal;
+      goal_off = b.goal;
+      EXPECT_GE(a.goal_margin, margin - 1e-9) << "the same goals all along: the margin never shrinks";
+      margin = std::max(margin, a.goal_margin);
+    }
+  std::printf("goal switches, passes 1-2 / 3-%d: hysteresis %d / %d, none %d / %d; margin %.0f m\n", kPasses, first_on,
+              last_on, first_off, last_off, margin);
+  EXPECT_GT(last_off, kPasses - 2) << "without it, the goal changes on every pass";
+  EXPECT_LE(last_on, 1);
+  EXPECT_GT(margin, c_on.goal_hysteresis);
 }

@@ -80,6 +80,37 @@ TEST(LocalPlanner, TheWayHomeUnwindsAPillar) {
   }
 }
 
+// Exploring, every option ends at the goal. With no way there (here: inside the pillar), the
+// options through the contacts must fail too, not end at home: they did, and won on f, being
+// the shortest, so the drone flew home and back (stope-narrow seed 1, 600 s).
+TEST(LocalPlanner, AnOptionThatCannotReachTheGoalFails) {
+  Hall h;
+  Planner p;
+  const Vec3 home(2, 6, 2);
+  p.tether.reset(home);
+  const Vec3 flight[] = {home, Vec3(10, 3, 2), Vec3(13, 3, 2), Vec3(13, 9, 2)};
+  for (std::size_t i = 1; i < std::size(flight); ++i) {
+    const Vec3 a = flight[i - 1], q = flight[i];
+    const int n = static_cast<int>(std::ceil((q - a).norm() / 0.1));
+    for (int k = 1; k <= n; ++k) p.tether.update(h.map.obstacles(), a + (q - a) * (static_cast<double>(k) / n));
+  }
+  ASSERT_GT(p.tether.contact_count(), 1u) << "the contact options are built";
+  const Vec3 at = flight[std::size(flight) - 1];
+  const LocalPlan& no = p.local.plan(h.map, p.tether, at, Vec3(10, 6, 2), false, 1);
+  EXPECT_FALSE(no.ok);
+  EXPECT_TRUE(no.options[static_cast<int>(PathOption::kCPG)].built);
+  for (int o = 0; o < kPathOptions; ++o) EXPECT_FALSE(no.options[o].ok) << to_string(static_cast<PathOption>(o));
+  // A reachable goal: every option that is ok ends there.
+  const Vec3 goal(17, 9, 2);
+  const LocalPlan& yes = p.local.plan(h.map, p.tether, at, goal, false, 1);
+  ASSERT_TRUE(yes.ok);
+  for (int o = 0; o < kPathOptions; ++o)
+    if (yes.options[o].ok) {
+      const auto path = p.local.option_path(static_cast<PathOption>(o));
+      EXPECT_LT((path.back() - goal).norm(), 1e-9) << to_string(static_cast<PathOption>(o));
+    }
+}
+
 // Objective (2): exploring, an option that needs more tether than L_MAX ranks after one that does
 // not, whatever f; when every option does, there is no plan (beyond the tether). On the way home
 // L_MAX does not refuse anything.

@@ -271,8 +271,9 @@ void Mission::local_task(void* self, const rt::Tick& t) {
   const planner::PlannerOutput& out = m->planner_->output();
   if (out.replanned && std::getenv("TAPE_DEBUG_LOCAL")) {
     const planner::LocalPlan& lp = m->explorer_->local().result();
-    std::fprintf(stderr, "t=%.1f %s L=%.1f cp=%u chosen=%s q=%u fail=%u snapfail=%u |", rt::to_seconds(t.release),
-                 planner::to_string(out.state), out.tether_length, out.contacts, planner::to_string(lp.chosen),
+    std::fprintf(stderr, "t=%.1f %s pos=(%.1f %.1f %.1f) goal=(%.1f %.1f %.1f) L=%.1f cp=%u chosen=%s q=%u fail=%u snapfail=%u |",
+                 rt::to_seconds(t.release), planner::to_string(out.state), m->pos_.x(), m->pos_.y(), m->pos_.z(),
+                 out.goal.x(), out.goal.y(), out.goal.z(), out.tether_length, out.contacts, planner::to_string(lp.chosen),
                  lp.rrt_queries, lp.rrt_failures, lp.snap_failures);
     for (int o = 0; o < planner::kPathOptions; ++o) {
       const planner::OptionScore& sc = lp.options[o];
@@ -350,6 +351,13 @@ void Mission::local_task(void* self, const rt::Tick& t) {
     if (std::sscanf(w, "%lf,%lf", &t0, &t1) == 2 && rt::to_seconds(t.release) >= t0 && rt::to_seconds(t.release) <= t1) {
       std::fprintf(stderr, "t=%.2f pos (%.2f %.2f %.2f) model L=%.2f:", rt::to_seconds(t.release), m->pos_.x(), m->pos_.y(), m->pos_.z(), out.tether_length);
       for (const auto& c : m->explorer_->tether().contacts()) std::fprintf(stderr, " (%.2f %.2f %.2f)", c.p.x(), c.p.y(), c.p.z());
+      {
+        const auto cs = m->explorer_->tether().contacts();
+        Vec3 fe, bl;
+        if (!cs.empty() && m->world_->truth().first_blocked(cs.back().p, m->pos_, &fe, &bl))
+          std::fprintf(stderr, " [last leg blocked in truth at (%.2f %.2f %.2f), map %d]", bl.x(), bl.y(), bl.z(),
+                       static_cast<int>(m->explorer_->map().state_at(bl)));
+      }
       std::fprintf(stderr, "\n      true L=%.2f:", m->true_tether_->length());
       for (const Vec3& q : m->true_tether_->polyline()) std::fprintf(stderr, " (%.2f %.2f %.2f)", q.x(), q.y(), q.z());
       std::fprintf(stderr, "\n");

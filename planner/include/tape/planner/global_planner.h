@@ -67,7 +67,9 @@ struct GlobalConfig {
   // time with the last goal first (tsp_warm_kicks), and that tour is kept if it is at most this much
   // longer. The estimates jitter by about a metre as the drone moves (its join to the roadmap
   // changes), and two nearly equal tours that start at different goals would otherwise take
-  // turns every few cycles with the drone stopped between them. ≤ 0: off.
+  // turns every few cycles with the drone stopped between them. The margin doubles with each
+  // switch away from a goal that is still in the tour (up to 32×), and starts again at this when
+  // the last goal leaves it (reached and cleared, or set aside). ≤ 0: off.
   double goal_hysteresis = 2.0;
 
   // The defaults before the global cycle's speed-up (bench_global --compare measures against it).
@@ -104,6 +106,7 @@ struct GlobalOutput {
   std::uint32_t map_changes = 0;      // applied this cycle
   bool idle = false;                  // an idle cycle: the last tour kept (GlobalConfig::idle_move)
   bool goal_held = false;             // the last goal kept first (GlobalConfig::goal_hysteresis)
+  double goal_margin = 0.0;           // … if its tour was at most this much longer (0: no hold solve)
   TspResult tsp;
 };
 
@@ -164,6 +167,8 @@ class GlobalPlanner {
   rt::BoundedVector<std::int32_t> prev_order_ids_;
   rt::BoundedVector<std::int32_t> held_;           // hold_goal()'s order
   std::int32_t prev_goal_id_ = -1;          // node ID of the last goal (−1: none)
+  int goal_switches_ = 0;                   // switches away from goals still in the tour, since
+                                            // the last goal left it (hold_goal()'s margin)
   float* cost_ = nullptr;                   // max_nodes²
   float* drone_row_ = nullptr;              // max_nodes: hold_goal()'s copy of the drone's costs
   std::uint64_t cycle_index_ = 0;
