@@ -77,13 +77,19 @@ void GlobalPlanner::set_aside(const Vec3& viewpoint, int cycles) {
         aside_.erase_at(i);
         break;
       }
-    if (aside_.full()) return;  // every place abandoned: nothing more to remember
+    // Every place abandoned: the oldest makes room. Before, nothing more was remembered, and the
+    // new place came back every cycle, uncounted (hall-cluttered seed 1: 899 times, with 64).
+    if (aside_.full()) {
+      aside_.erase_at(0);
+      ++aside_forgotten_;
+    }
   }
   aside_.push_back({viewpoint, until, 1});
 }
 
 void GlobalPlanner::reset(const Vec3& home, const FrontierFilters& filters) {
   aside_.clear();
+  aside_forgotten_ = 0;
   home_ = home;
   filters_ = filters;
   roadmap_.reset(home);
@@ -167,6 +173,7 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
   }
   out_ = GlobalOutput{};
   out_.map_changes = applied;
+  out_.aside_forgotten = aside_forgotten_;
   solved_cycle_ = cycle_index_;
   solved_at_ = drone;
   dirty_ = false;

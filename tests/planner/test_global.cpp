@@ -143,6 +143,28 @@ TEST(GlobalPlanner, SetAsideGoalIsSkippedThenReturnsThenIsAbandoned) {
   for (int c = 0; c < 5; ++c) g.gp.cycle(f.map, drone, {}, 0);
   EXPECT_EQ(g.gp.output().abandoned, 1u) << "the third time for good, and still counted";
   EXPECT_EQ(g.gp.output().reachable, first.reachable - 1);
+  EXPECT_EQ(g.gp.output().aside_forgotten, 0u);
+}
+
+// With every remembered place abandoned, a new place still gets remembered: the oldest abandoned
+// one makes room, counted. Before, the new place was not remembered and came back every cycle.
+TEST(GlobalPlanner, AFullAsideListForgetsTheOldestAbandonedPlace) {
+  Room f;
+  Global g;
+  const Vec3 home(2, 10, 3), drone(12, 10, 3);
+  g.gp.reset(home, {});
+  fly(g.gp, f.map, home, drone);
+  const GlobalOutput first = g.gp.cycle(f.map, drone, {}, 0);
+  ASSERT_TRUE(first.have_goal);
+  for (std::size_t i = 0; i < GlobalPlanner::kMaxAside; ++i)  // far from every viewpoint, 2 m apart
+    for (int k = 0; k < GlobalPlanner::kMaxRetries; ++k) g.gp.set_aside(Vec3(100.0 + 2.0 * static_cast<double>(i), -50, 0), 2);
+  for (int k = 0; k < GlobalPlanner::kMaxRetries; ++k) g.gp.set_aside(first.goal, 2);
+  for (int c = 0; c < 5; ++c) g.gp.cycle(f.map, drone, {}, 0);
+  const GlobalOutput& out = g.gp.output();
+  EXPECT_EQ(out.aside_forgotten, 1u);
+  EXPECT_EQ(out.abandoned, 1u) << "the new place is remembered, abandoned";
+  EXPECT_EQ(out.reachable, first.reachable - 1);
+  EXPECT_NE(out.goal_id, first.goal_id);
 }
 
 TEST(GlobalPlanner, DeterministicAndAllocationFree) {

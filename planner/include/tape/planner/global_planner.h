@@ -102,6 +102,7 @@ struct GlobalOutput {
   std::uint32_t estimated = 0;        // not yet joined to the roadmap: costs estimated (in the tour)
   std::uint32_t set_aside = 0;        // the local planner found no path there lately
   std::uint32_t abandoned = 0;        // … kMaxRetries times: not planned for again
+  std::uint64_t aside_forgotten = 0;  // abandoned places dropped to remember newer ones (since reset)
   std::uint32_t out_of_tether = 0;    // reachable but farther from home than the tether allows
   std::uint32_t map_changes = 0;      // applied this cycle
   bool idle = false;                  // an idle cycle: the last tour kept (GlobalConfig::idle_move)
@@ -135,9 +136,10 @@ class GlobalPlanner {
   // Skips viewpoints within kAsideRadius of `viewpoint` for `cycles` global cycles (the local
   // planner found no path there); the kMaxRetries-th time for the same place, for good (counted as
   // abandoned in every later output, never silently). At most kMaxAside places; when full, the
-  // oldest temporary one is replaced.
+  // oldest temporary one is replaced, and with none, the oldest abandoned one (it may come back:
+  // counted in GlobalOutput::aside_forgotten). O(kMaxAside).
   void set_aside(const Vec3& viewpoint, int cycles);
-  static constexpr std::size_t kMaxAside = 64;
+  static constexpr std::size_t kMaxAside = 256;
   static constexpr int kMaxRetries = 3;
   static constexpr double kAsideRadius = 1.0;
 
@@ -167,6 +169,7 @@ class GlobalPlanner {
   rt::BoundedVector<std::int32_t> prev_order_ids_;
   rt::BoundedVector<std::int32_t> held_;           // hold_goal()'s order
   std::int32_t prev_goal_id_ = -1;          // node ID of the last goal (−1: none)
+  std::uint64_t aside_forgotten_ = 0;
   int goal_switches_ = 0;                   // switches away from goals still in the tour, since
                                             // the last goal left it (hold_goal()'s margin)
   float* cost_ = nullptr;                   // max_nodes²
