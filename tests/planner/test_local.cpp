@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <iterator>
+#include <span>
 
 #include "map_fixture.h"
 #include "tape/planner/local_planner.h"
@@ -29,6 +30,15 @@ struct Planner {
     EXPECT_TRUE(local.init(c, l) && tether.init(c, l.tether) && c.complete()) << c.error();
   }
 };
+
+// The tether model flown along the polyline in 0.1 m steps.
+void wind(TetherModel& tether, const Hall& h, std::span<const Vec3> flight) {
+  for (std::size_t i = 1; i < flight.size(); ++i) {
+    const Vec3 a = flight[i - 1], q = flight[i];
+    const int n = static_cast<int>(std::ceil((q - a).norm() / 0.1));
+    for (int k = 1; k <= n; ++k) tether.update(h.map.obstacles(), a + (q - a) * (static_cast<double>(k) / n));
+  }
+}
 
 OptionScore score(double f, double end_length) {
   OptionScore s;
@@ -61,11 +71,7 @@ TEST(LocalPlanner, TheWayHomeUnwindsAPillar) {
   const Vec3 home(2, 6, 2);
   p.tether.reset(home);
   const Vec3 flight[] = {home, Vec3(10, 3, 2), Vec3(13, 3, 2), Vec3(13, 9, 2), Vec3(10, 9, 2), Vec3(4, 8, 2)};
-  for (std::size_t i = 1; i < std::size(flight); ++i) {
-    const Vec3 a = flight[i - 1], q = flight[i];
-    const int n = static_cast<int>(std::ceil((q - a).norm() / 0.1));
-    for (int k = 1; k <= n; ++k) p.tether.update(h.map.obstacles(), a + (q - a) * (static_cast<double>(k) / n));
-  }
+  wind(p.tether, h, flight);
   const Vec3 at = flight[std::size(flight) - 1];
   ASSERT_GT(p.tether.length(), 15.0);
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
@@ -89,11 +95,7 @@ TEST(LocalPlanner, AnOptionThatCannotReachTheGoalFails) {
   const Vec3 home(2, 6, 2);
   p.tether.reset(home);
   const Vec3 flight[] = {home, Vec3(10, 3, 2), Vec3(13, 3, 2), Vec3(13, 9, 2)};
-  for (std::size_t i = 1; i < std::size(flight); ++i) {
-    const Vec3 a = flight[i - 1], q = flight[i];
-    const int n = static_cast<int>(std::ceil((q - a).norm() / 0.1));
-    for (int k = 1; k <= n; ++k) p.tether.update(h.map.obstacles(), a + (q - a) * (static_cast<double>(k) / n));
-  }
+  wind(p.tether, h, flight);
   ASSERT_GT(p.tether.contact_count(), 1u) << "the contact options are built";
   const Vec3 at = flight[std::size(flight) - 1];
   const LocalPlan& no = p.local.plan(h.map, p.tether, at, Vec3(10, 6, 2), false, 1);

@@ -299,15 +299,14 @@ void Mission::local_task(void* self, const rt::Tick& t) {
         planner::TetherModel scratch;
         scratch.init(cs2.data(), snaps2.data(), planner::TetherLimits{}, tc);
         const auto crumbs = m->explorer_->global().roadmap().nodes();
-        std::vector<Vec3> dense;
-        Vec3 prev = m->pos_;
-        for (std::size_t i = crumbs.size(); i-- > 0;) {
-          const Vec3 q = crumbs[i];
-          const int n = std::max(1, static_cast<int>(std::ceil((q - prev).norm() / 0.1)));
-          for (int k = 1; k <= n; ++k) dense.push_back(prev + (q - prev) * (static_cast<double>(k) / n));
-          prev = q;
-        }
-        const planner::TetherPrediction pr = m->explorer_->tether().predict(m->explorer_->map().obstacles(), dense, scratch);
+        std::vector<Vec3> chain{m->pos_};
+        chain.insert(chain.end(), crumbs.rbegin(), crumbs.rend());
+        static std::vector<Vec3> mem(std::size_t{1} << 20);
+        planner::Path dense;
+        dense.init(mem.data(), mem.size());
+        planner::densify(chain, 0.1, dense);
+        const planner::TetherPrediction pr =
+            m->explorer_->tether().predict(m->explorer_->map().obstacles(), dense.span().subspan(1), scratch);
         std::fprintf(stderr, "  raw chain (%zu crumbs): max %.1f end %.1f cp %u\n", crumbs.size(), pr.max_length, pr.end_length, pr.end_contacts);
       }
       // The prediction along T^t_CPG with other settings of the scratch model.

@@ -107,7 +107,8 @@ struct GlobalOutput {
   std::uint32_t map_changes = 0;      // applied this cycle
   bool idle = false;                  // an idle cycle: the last tour kept (GlobalConfig::idle_move)
   bool goal_held = false;             // the last goal kept first (GlobalConfig::goal_hysteresis)
-  double goal_margin = 0.0;           // … if its tour was at most this much longer (0: no hold solve)
+  double goal_margin = 0.0;           // how much longer the tour with the last goal first may be, this
+                                      // cycle (0: no last goal, or the hysteresis off)
   TspResult tsp;
 };
 
