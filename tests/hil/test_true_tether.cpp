@@ -7,8 +7,10 @@
 #include <cstdio>
 #include <ctime>
 #include <limits>
+#include <vector>
 
 #include "sim/true_tether.h"
+#include "tape/rt/prng.h"
 #include "sim/world.h"
 #include "sim_fixture.h"
 
@@ -158,4 +160,47 @@ TEST(TrueTether, BoundedWorkAndSettle) {
   t.reset(Vec3(1, 1, 1));
   EXPECT_EQ(t.polyline().size(), 1u);
   EXPECT_DOUBLE_EQ(t.max_length(), 0.0);
+}
+
+// Random flights among pillars and walls from floor to ceiling whose faces lie on voxel
+// boundaries, then the same flight backwards: the taut string is then unique in its homotopy
+// class, the reversed flight's class is trivial, so the tether must come home straight. Contacts
+// end up on voxel edges, where rounding decides whether a ray along a face is free. (Among blocks
+// with free ends — a bar, a short pillar — 14 of the same 60 flights do not unwind, with or without
+// the push off the faces: a taut string in 3D is a local minimum that depends on its history, and
+// whether those 14 are that or errors of the true tether is not settled; see hil/README.md.)
+TEST(TrueTether, EveryFlightFlownBackUnwindsCompletely) {
+  const double res = 0.25;
+  auto w = tape::test::box_world(Vec3(12, 12, 5), res, Vec3(1, 1, 1),
+                                 {{Vec3(3, 3, -1), Vec3(4, 4, 6)},
+                                  {Vec3(6, 2, -1), Vec3(7.25, 5, 6)},
+                                  {Vec3(3, 7, -1), Vec3(8, 7.5, 6)},
+                                  {Vec3(8.5, 8.5, -1), Vec3(9.5, 9.5, 6)},
+                                  {Vec3(5, 5.5, -1), Vec3(5.75, 9, 6)}},
+                                 0.25);
+  ASSERT_TRUE(w);
+  const Vec3 home(1, 1, 1);
+  int failed = 0, wrapped = 0;
+  const int flights = 60;
+  for (int f = 0; f < flights; ++f) {
+    rt::Rng rng(static_cast<std::uint64_t>(f) + 1);
+    std::vector<Vec3> route{home};
+    while (route.size() < 12) {
+      const Vec3 q(rng.uniform(0.2, 11.8), rng.uniform(0.2, 11.8), rng.uniform(0.2, 4.8));
+      if (w->xi().segment_free(route.back(), q)) route.push_back(q);
+    }
+    TrueTether t(w->truth(), home);
+    for (std::size_t i = 1; i < route.size(); ++i) fly(t, route[i - 1], route[i], 0.07);
+    const double out = t.length(), straight = (route.back() - home).norm();
+    if (out > straight + 0.5) ++wrapped;
+    for (std::size_t i = route.size() - 1; i >= 1; --i) fly(t, route[i], route[i - 1], 0.07);
+    if (t.length() > 1e-6) {
+      ++failed;
+      std::printf("flight %d: back home with %.3f m out (%zu contacts; out there %.2f m, straight %.2f m)\n", f,
+                  t.length(), t.contact_count(), out, straight);
+    }
+  }
+  std::printf("%d of %d flights wrapped a block; %d did not unwind\n", wrapped, flights, failed);
+  EXPECT_GT(wrapped, flights / 3) << "the flights must wrap blocks to test anything";
+  EXPECT_EQ(failed, 0);
 }

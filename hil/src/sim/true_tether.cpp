@@ -81,6 +81,25 @@ bool TrueTether::slide(std::size_t i, int* budget) {
       ++stats_.slides;
     }
   }
+  // Off the faces: bisection leaves a vertex slid onto an edge on a face's plane or within 1/256
+  // of its move of it, where whether a ray of its triangles along that face is free is decided by
+  // rounding; a contact could then neither slide nor be released and stayed on a rock corner for
+  // the rest of a mission. So it steps kPushOff voxels away along each axis where one side is
+  // blocked and the other is not, checked as any move is. With it the true tether and the model
+  // disagree at the end in 2 of 48 missions, not 6 (hil/README.md).
+  if (*budget > 1) {
+    const double d = kPushOff * space_.resolution();
+    Vec3 y = p_[i];
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e = d * Vec3::Unit(k);
+      const bool up = space_.point_free(y + e), down = space_.point_free(y - e);
+      if (up != down) y += up ? e : -e;
+    }
+    if ((y - p_[i]).squaredNorm() > 0 && space_.point_free(y) && tri(a, p_[i], y, budget) && tri(p_[i], b, y, budget)) {
+      p_[i] = y;
+      ++stats_.pushes;
+    }
+  }
   // Collapsed onto a neighbour, or straightened: drop it if its chord triangle is free.
   if (*budget > 0 && tri(a, p_[i], b, budget)) {
     p_.erase(p_.begin() + static_cast<long>(i));

@@ -14,7 +14,9 @@
 //      over steps it pulls the vertices onto the obstacles' corners and edges, so the length
 //      converges to the taut length within about a voxel (tests: analytic wraps around a box edge,
 //      a pocket entered and left);
-//   3. a vertex whose chord triangle became free is removed.
+//   3. a vertex left on a face's plane, or a rounding error beside it, steps 1/250 voxel away,
+//      checked as any move: otherwise rounding decides its triangles' rays along that face;
+//   4. a vertex whose chord triangle became free is removed.
 // The interior vertices are the contact points. Work per step is bounded by max_checks triangle
 // checks (each O(area / resolution²) with the truth's fan test); what is left over waits for the
 // next step, or settle().
@@ -40,6 +42,7 @@ struct TrueTetherStats {
   std::uint64_t checks = 0;        // triangle checks
   std::uint64_t removed = 0;       // vertices relaxed away
   std::uint64_t slides = 0;        // accepted vertex moves
+  std::uint64_t pushes = 0;        // vertices stepped off a face (see slide())
   std::uint64_t out_of_budget = 0; // steps that used their whole budget
 };
 
@@ -65,6 +68,7 @@ class TrueTether {
   const TrueTetherConfig& config() const { return cfg_; }
 
  private:
+  static constexpr double kPushOff = 0.004;  // voxels (1 mm at 0.25 m)
   bool tri(const Vec3& a, const Vec3& b, const Vec3& c, int* budget);
   void relax_back(std::size_t from, int* budget);
   bool slide(std::size_t i, int* budget);
