@@ -309,6 +309,15 @@ void Mission::local_task(void* self, const rt::Tick& t) {
         const planner::TetherPrediction pr =
             m->explorer_->tether().predict(m->explorer_->map().obstacles(), dense.span().subspan(1), scratch);
         std::fprintf(stderr, "  raw chain (%zu crumbs): max %.1f end %.1f cp %u\n", crumbs.size(), pr.max_length, pr.end_length, pr.end_contacts);
+        int blocked_obst = 0, blocked_xi = 0, blocked_truth = 0;
+        for (std::size_t i = 1; i < crumbs.size(); ++i) {
+          const bool o = !m->explorer_->map().obstacles().segment_free(crumbs[i - 1], crumbs[i]);
+          blocked_obst += o;
+          blocked_xi += !m->explorer_->map().xi().segment_free(crumbs[i - 1], crumbs[i]);
+          blocked_truth += !m->world_->truth().segment_free(crumbs[i - 1], crumbs[i]);
+          if (o) std::fprintf(stderr, "    chord %zu (%.2f %.2f %.2f)-(%.2f %.2f %.2f) blocked by the map's obstacles\n", i, crumbs[i - 1].x(), crumbs[i - 1].y(), crumbs[i - 1].z(), crumbs[i].x(), crumbs[i].y(), crumbs[i].z());
+        }
+        std::fprintf(stderr, "  chain chords blocked now: obstacles %d, xi %d, truth %d\n", blocked_obst, blocked_xi, blocked_truth);
       }
       // The prediction along T^t_CPG with other settings of the scratch model.
       static std::vector<planner::Contact> cs(64), snaps(64 * 4);
