@@ -318,6 +318,25 @@ void Mission::local_task(void* self, const rt::Tick& t) {
           if (o) std::fprintf(stderr, "    chord %zu (%.2f %.2f %.2f)-(%.2f %.2f %.2f) blocked by the map's obstacles\n", i, crumbs[i - 1].x(), crumbs[i - 1].y(), crumbs[i - 1].z(), crumbs[i].x(), crumbs[i].y(), crumbs[i].z());
         }
         std::fprintf(stderr, "  chain chords blocked now: obstacles %d, xi %d, truth %d\n", blocked_obst, blocked_xi, blocked_truth);
+        {  // The exact flight reversed, flown by the model on the current map.
+          std::vector<Vec3> back(m->trajectory_.rbegin(), m->trajectory_.rend());
+          planner::Path dense2;
+          dense2.init(mem.data(), mem.size());
+          planner::densify(back, 0.1, dense2);
+          planner::TetherModel scratch2;
+          scratch2.init(cs2.data(), snaps2.data(), planner::TetherLimits{}, tc);
+          const planner::TetherPrediction pf =
+              m->explorer_->tether().predict(m->explorer_->map().obstacles(), dense2.span().subspan(1), scratch2);
+          std::fprintf(stderr, "  flight reversed (%zu points): max %.1f end %.1f cp %u ok %d degraded %d\n", back.size(), pf.max_length, pf.end_length,
+                       pf.end_contacts, pf.ok, pf.degraded);
+          TrueTether tf = *m->true_tether_, tc2 = *m->true_tether_;
+          for (const Vec3& q : dense2.span().subspan(1)) tf.step(q);
+          tf.settle(100000);
+          for (const Vec3& q : dense.span().subspan(1)) tc2.step(q);
+          tc2.settle(100000);
+          std::fprintf(stderr, "  truth now %.1f; flight reversed: end %.1f (%zu contacts); raw chain reversed: end %.1f (%zu contacts)\n",
+                       m->true_tether_->length(), tf.length(), tf.contact_count(), tc2.length(), tc2.contact_count());
+        }
       }
       // The prediction along T^t_CPG with other settings of the scratch model.
       static std::vector<planner::Contact> cs(64), snaps(64 * 4);
