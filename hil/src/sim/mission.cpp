@@ -336,6 +336,15 @@ void Mission::local_task(void* self, const rt::Tick& t) {
           tc2.settle(100000);
           std::fprintf(stderr, "  truth now %.1f; flight reversed: end %.1f (%zu contacts); raw chain reversed: end %.1f (%zu contacts)\n",
                        m->true_tether_->length(), tf.length(), tf.contact_count(), tc2.length(), tc2.contact_count());
+          if (m->shadow_) {  // the model's algorithm on the truth's voxels, along the same two
+            planner::TetherModel s1, s2;
+            s1.init(cs2.data(), snaps2.data(), planner::TetherLimits{}, tc);
+            const planner::TetherPrediction a = m->shadow_->predict(m->world_->truth(), dense2.span().subspan(1), s1);
+            s2.init(cs2.data(), snaps2.data(), planner::TetherLimits{}, tc);
+            const planner::TetherPrediction b = m->shadow_->predict(m->world_->truth(), dense.span().subspan(1), s2);
+            std::fprintf(stderr, "  shadow now %.1f; flight reversed: end %.1f; raw chain reversed: end %.1f\n", m->shadow_->length(),
+                         a.end_length, b.end_length);
+          }
         }
       }
       // The prediction along T^t_CPG with other settings of the scratch model.
