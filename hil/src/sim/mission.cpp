@@ -321,7 +321,8 @@ void Mission::local_task(void* self, const rt::Tick& t) {
         {  // The exact flight reversed, flown by the model on the current map.
           std::vector<Vec3> back(m->trajectory_.rbegin(), m->trajectory_.rend());
           planner::Path dense2;
-          dense2.init(mem.data(), mem.size());
+          static std::vector<Vec3> mem2(std::size_t{1} << 20);  // not mem: dense still reads it
+          dense2.init(mem2.data(), mem2.size());
           planner::densify(back, 0.1, dense2);
           planner::TetherModel scratch2;
           scratch2.init(cs2.data(), snaps2.data(), planner::TetherLimits{}, tc);
