@@ -1,6 +1,6 @@
 // The true taut tether against analytic taut lengths: a wrap around one box edge (level and with a
 // height difference: the unfolded length), two edges, unwrapping on the way back, and a pocket
-// entered and left. Errors are printed.
+// entered and left (errors printed), and random flights among walls flown back, which must unwind.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "sim/true_tether.h"
-#include "tape/rt/prng.h"
 #include "sim/world.h"
 #include "sim_fixture.h"
+#include "tape/rt/prng.h"
 
 using namespace tape;
 using namespace tape::hil;

@@ -188,6 +188,16 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   return m;
 }
 
+namespace {
+
+// Debug lines: the true tether's vertices, '!' after one inside a solid voxel.
+void print_true_tether(const World& w, const TrueTether& t) {
+  for (const Vec3& q : t.polyline())
+    std::fprintf(stderr, " (%.4f %.4f %.4f)%s", q.x(), q.y(), q.z(), w.truth().point_free(q) ? "" : "!");
+}
+
+}  // namespace
+
 void Mission::sensor_task(void* self, const rt::Tick&) {
   auto* m = static_cast<Mission*>(self);
   // The sensor's attitude at this scan: any heading, tilted by up to one elevation step.
@@ -286,8 +296,7 @@ void Mission::local_task(void* self, const rt::Tick& t) {
       std::fprintf(stderr, "  pos %.2f %.2f %.2f\n  contacts:", m->pos_.x(), m->pos_.y(), m->pos_.z());
       for (const auto& c : m->explorer_->tether().contacts()) std::fprintf(stderr, " (%.2f %.2f %.2f)", c.p.x(), c.p.y(), c.p.z());
       std::fprintf(stderr, "\n  true:");
-      for (const Vec3& q : m->true_tether_->polyline())  // '!': a vertex inside a solid voxel
-        std::fprintf(stderr, " (%.4f %.4f %.4f)%s", q.x(), q.y(), q.z(), m->world_->truth().point_free(q) ? "" : "!");
+      print_true_tether(*m->world_, *m->true_tether_);
       for (int o = 0; o < planner::kPathOptions; ++o) {
         std::fprintf(stderr, "\n  %s:", planner::to_string(static_cast<planner::PathOption>(o)));
         for (const Vec3& q : m->explorer_->local().option_path(static_cast<planner::PathOption>(o)))
@@ -414,8 +423,7 @@ void Mission::local_task(void* self, const rt::Tick& t) {
                        static_cast<int>(m->explorer_->map().state_at(bl)));
       }
       std::fprintf(stderr, "\n      true L=%.2f:", m->true_tether_->length());
-      for (const Vec3& q : m->true_tether_->polyline())  // '!': a vertex inside a solid voxel
-        std::fprintf(stderr, " (%.4f %.4f %.4f)%s", q.x(), q.y(), q.z(), m->world_->truth().point_free(q) ? "" : "!");
+      print_true_tether(*m->world_, *m->true_tether_);
       std::fprintf(stderr, "\n");
       if (m->shadow_) {
         std::fprintf(stderr, "      shadow L=%.2f:", m->shadow_->length());
@@ -468,8 +476,7 @@ void Mission::vehicle_task(void* self, const rt::Tick& t) {
             said = true;
             for (const auto& c : m->shadow_->contacts()) std::fprintf(stderr, " (%.2f %.2f %.2f)", c.p.x(), c.p.y(), c.p.z());
             std::fprintf(stderr, "\n true:");
-            for (const Vec3& q : m->true_tether_->polyline())  // '!': a vertex inside a solid voxel
-        std::fprintf(stderr, " (%.4f %.4f %.4f)%s", q.x(), q.y(), q.z(), m->world_->truth().point_free(q) ? "" : "!");
+            print_true_tether(*m->world_, *m->true_tether_);
             std::fprintf(stderr, "\n");
           }
         }
