@@ -170,7 +170,7 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
   const Vec3& home = tether.home();
   const auto contacts = tether.contacts();  // CP_1 = home … CP_n
   const auto stream = [](PathOption o) { return static_cast<std::uint64_t>(o) << 32; };
-  const bool retrace = rth && !flight.empty() && config_.retrace_home;  // T^t_CPG from the flight reversed
+  const bool retrace = rth && !flight.empty() && config_.retrace_home;  // T^t_HG: the flight reversed
 
   // Alg. 3 line 1.
   OptionScore& g = result_.options[static_cast<int>(PathOption::kG)];
@@ -208,6 +208,7 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
       OptionScore& cpg = result_.options[static_cast<int>(PathOption::kCPG)];
       OptionScore& cpgt = result_.options[static_cast<int>(PathOption::kCPGt)];
       cpg.built = cpgt.built = true;
+      if (retrace) result_.options[static_cast<int>(PathOption::kHGt)].built = true;
     }
     if (contacts.size() > 1 && tau2_ok) {
       chain_.clear();
@@ -227,11 +228,12 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
       }
       if (ok && append(chain_, tau2_.span())) {
         rope_shortcut(map.xi(), chain_.span(), paths_[static_cast<int>(PathOption::kCPG)], rope_scratch_, config_.rope);
-        if (!retrace)
-          tether_shortcut(map.xi(), chain_.span(), shortcut_model_, paths_[static_cast<int>(PathOption::kCPGt)]);
+        tether_shortcut(map.xi(), chain_.span(), shortcut_model_, paths_[static_cast<int>(PathOption::kCPGt)]);
       }
-      if (retrace && !build_retrace(map, current, home, flight, seed, paths_[static_cast<int>(PathOption::kCPGt)])) {
-        paths_[static_cast<int>(PathOption::kCPGt)].clear();
+      // On the way home the through-home options have nothing to do; T^t_HG's slot holds the
+      // retrace, the tether's own way home (see the file comment).
+      if (retrace && !build_retrace(map, current, home, flight, seed, paths_[static_cast<int>(PathOption::kHGt)])) {
+        paths_[static_cast<int>(PathOption::kHGt)].clear();
         ++result_.retrace_failures;
       }
     }
@@ -255,8 +257,14 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
 
   // Line 16: the option with the least f (ties: the earlier option, T_G first). On the way home
   // the options predicted to bring the tether home too come first (recovers()).
+  // On the way home T^t_CPG competes only while the retrace does not bring the tether home: the
+  // two lead different ways, and a drone taking one and then the other on alternate replans went
+  // to and fro for 550 s (the way home's tracker keeps each excursion in the retrace).
+  const OptionScore& back = result_.options[static_cast<int>(PathOption::kHGt)];
+  const bool retrace_recovers = retrace && back.built && back.ok && recovers(back, rth);
   for (int o = 0; o < kPathOptions; ++o) {
     const OptionScore& s = result_.options[o];
+    if (retrace_recovers && o == static_cast<int>(PathOption::kCPGt)) continue;
     if (s.built && s.ok && (!result_.ok || ranks_before(s, result_.options[static_cast<int>(result_.chosen)], rth))) {
       result_.chosen = static_cast<PathOption>(o);
       result_.ok = true;

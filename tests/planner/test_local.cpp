@@ -63,8 +63,8 @@ TEST(LocalPlanner, OnTheWayHomeRecoveringTheTetherRanksFirst) {
 
 // Wrapped once round the pillar and back beside home: straight home is short but leaves the loop
 // round the pillar, so is the way back through the contacts once the rope shortcut has cut it (it
-// checks segments, not homotopy); the flight reversed (T^t_CPG, as the explorer passes its
-// breadcrumbs) brings the tether in and must be the plan home.
+// checks segments, not homotopy); the flight reversed (the retrace, in T^t_HG's slot on the way
+// home, as the explorer passes its breadcrumbs) brings the tether in and must be the plan home.
 TEST(LocalPlanner, TheWayHomeUnwindsAPillar) {
   Hall h;
   Planner p;
@@ -80,7 +80,7 @@ TEST(LocalPlanner, TheWayHomeUnwindsAPillar) {
     const OptionScore& g = lp.options[static_cast<int>(PathOption::kG)];
     const OptionScore& s = lp.options[static_cast<int>(lp.chosen)];
     EXPECT_GT(g.end_length, 10.0) << "straight home leaves the loop";
-    EXPECT_EQ(lp.chosen, PathOption::kCPGt) << seed;
+    EXPECT_EQ(lp.chosen, PathOption::kHGt) << seed;
     EXPECT_LE(s.end_length, 2.0) << seed;
     EXPECT_EQ(s.end_contacts, 1u) << seed;
   }

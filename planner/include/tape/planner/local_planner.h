@@ -16,16 +16,18 @@
 // obstacle corners, outside Ξ^E: each is replaced by the nearest Ξ^E point before it is used as a
 // path-segment end.
 //
-// On the way home T^t_CPG is not assembled through the contacts: their Ξ^E stand-ins can fall on
-// the far side of thin rock, and its prediction then stays wrapped. It is the flown path reversed
-// (the drone, the breadcrumbs back to home) shortened by a fan: from an anchor, a point is skipped
-// while the triangle from the anchor over the next edge is in Ξ^E, so the chord sweeps what it
-// skips and the path goes round everything the flight went round; drone and tether come home
-// together. (The tether shortcut, a string pulled in Ξ^E, is tauter but was measured to cut
-// across: stope-incline seed 2, 49 m left at home against 0 m for the chain it shortened.) A
-// breadcrumb chord no longer in Ξ^E is bridged by RRT-Rope, a bridge kept only if it goes round
-// the way the chord does (loop_contractible, up to kBridgeTries seeds); if none does, the option
-// is not built (counted in retrace_failures).
+// On the way home (the goal is home) T_HG and T^t_HG have nothing to do, and T^t_HG's slot holds
+// the retrace: the flown path reversed (the drone, the breadcrumbs back to home) shortened by a
+// fan: from an anchor, a point is skipped while the triangle from the anchor over the next edge is
+// in Ξ^E, so the chord sweeps what it skips and the path goes round everything the flight went
+// round. (The tether shortcut, a string pulled in Ξ^E, is tauter but was measured to cut across:
+// stope-incline seed 2, 49 m left at home against 0 m for the chain it shortened.) A breadcrumb
+// chord no longer in Ξ^E is bridged by RRT-Rope, a bridge kept only if it goes round the way the
+// chord does (loop_contractible, up to kBridgeTries seeds); if none does, the option is not built
+// (counted in retrace_failures). T^t_CPG through the contacts competes only while the retrace is
+// not predicted to bring the tether home: among shelves and pipes the tether slides off ends the
+// flight went round, so the flight reversed can wind it the other way (hall-cluttered seeds 1
+// and 6 came home with 71 m), while taking the two in turns sends the drone to and fro.
 //
 // Pure and deterministic: RRT randomness from rt::Rng(seed, option) streams. Memory: fixed path
 // buffers from the plan. Time: up to 4 + contacts RRT-Rope queries, 2 rope shortcuts, 2 tether
@@ -58,7 +60,7 @@ struct LocalLimits {
 struct LocalConfig {
   double k1 = 1.0, k2 = 7.0, k3 = 1.0, k4 = 10.0;  // the paper's comparison setting
   bool options = true;       // false: T_G only (the baselines without the local planner)
-  bool retrace_home = true;  // on the way home T^t_CPG from the flight reversed (false: through the contacts)
+  bool retrace_home = true;  // on the way home T^t_HG is the flight reversed (false: not built)
   double snap_radius = 2.0;  // metres: a contact point's stand-in in Ξ^E must be this close
   // On the way home an option predicted to end with more tether out than this (metres: it comes
   // home wrapped round something) ranks after every option that brings the tether home, whatever
@@ -112,7 +114,7 @@ class LocalPlanner {
   // Plans from `current` to `goal` (rth: the goal is home). `tether` is the model of the tether
   // flown so far (its home is CP_1). The chosen path starts at `current` and ends at `goal`.
   // `flight`: breadcrumbs of the flown path in flight order, home first (Roadmap::nodes(), or on
-  // the way home Explorer's way home); on the way home T^t_CPG is the flight reversed, shortened
+  // the way home Explorer's way home); on the way home T^t_HG is the flight reversed, shortened
   // by a fan (see the file comment).
   const LocalPlan& plan(const PlannerMap& map, const TetherModel& tether, const Vec3& current,
                         const Vec3& goal, bool rth, std::uint64_t seed,
