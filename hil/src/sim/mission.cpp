@@ -303,59 +303,52 @@ void Mission::local_task(void* self, const rt::Tick& t) {
           std::fprintf(stderr, " (%.2f %.2f %.2f)", q.x(), q.y(), q.z());
       }
       std::fprintf(stderr, "\n");
-      {  // The raw chain reversed (before the fan), flown by the model.
+      {  // Two ways home from here, densified: the raw chain reversed (before the fan) and the
+         // exact flight reversed; each flown by the model, by a copy of the true tether and (with
+         // TAPE_DEBUG_SHADOW) by the model's algorithm on the truth's voxels.
         static std::vector<planner::Contact> cs2(64), snaps2(64 * 4);
-        planner::TetherConfig tc;
-        planner::TetherModel scratch;
-        scratch.init(cs2.data(), snaps2.data(), planner::TetherLimits{}, tc);
+        static std::vector<Vec3> mem(std::size_t{1} << 20), mem2(std::size_t{1} << 20);
+        const planner::TetherConfig tc;
+        auto predict = [&](const planner::TetherModel& from, const planner::CollisionSpace& space, const planner::Path& p) {
+          planner::TetherModel scratch;
+          scratch.init(cs2.data(), snaps2.data(), planner::TetherLimits{}, tc);
+          return from.predict(space, p.span().subspan(1), scratch);
+        };
+        auto truth_along = [&](const planner::Path& p) {
+          TrueTether t2 = *m->true_tether_;
+          for (const Vec3& q : p.span().subspan(1)) t2.step(q);
+          t2.settle(100000);
+          return t2;
+        };
         const auto crumbs = m->explorer_->global().roadmap().nodes();
         std::vector<Vec3> chain{m->pos_};
         chain.insert(chain.end(), crumbs.rbegin(), crumbs.rend());
-        static std::vector<Vec3> mem(std::size_t{1} << 20);
-        planner::Path dense;
+        const std::vector<Vec3> back(m->trajectory_.rbegin(), m->trajectory_.rend());
+        planner::Path dense, dense2;
         dense.init(mem.data(), mem.size());
+        dense2.init(mem2.data(), mem2.size());
         planner::densify(chain, 0.1, dense);
-        const planner::TetherPrediction pr =
-            m->explorer_->tether().predict(m->explorer_->map().obstacles(), dense.span().subspan(1), scratch);
+        planner::densify(back, 0.1, dense2);
+        const planner::TetherModel& model = m->explorer_->tether();
+        const planner::CollisionSpace& obst = m->explorer_->map().obstacles();
+        const planner::TetherPrediction pr = predict(model, obst, dense), pf = predict(model, obst, dense2);
         std::fprintf(stderr, "  raw chain (%zu crumbs): max %.1f end %.1f cp %u\n", crumbs.size(), pr.max_length, pr.end_length, pr.end_contacts);
         int blocked_obst = 0, blocked_xi = 0, blocked_truth = 0;
         for (std::size_t i = 1; i < crumbs.size(); ++i) {
-          const bool o = !m->explorer_->map().obstacles().segment_free(crumbs[i - 1], crumbs[i]);
-          blocked_obst += o;
+          blocked_obst += !obst.segment_free(crumbs[i - 1], crumbs[i]);
           blocked_xi += !m->explorer_->map().xi().segment_free(crumbs[i - 1], crumbs[i]);
           blocked_truth += !m->world_->truth().segment_free(crumbs[i - 1], crumbs[i]);
-          if (o) std::fprintf(stderr, "    chord %zu (%.2f %.2f %.2f)-(%.2f %.2f %.2f) blocked by the map's obstacles\n", i, crumbs[i - 1].x(), crumbs[i - 1].y(), crumbs[i - 1].z(), crumbs[i].x(), crumbs[i].y(), crumbs[i].z());
         }
         std::fprintf(stderr, "  chain chords blocked now: obstacles %d, xi %d, truth %d\n", blocked_obst, blocked_xi, blocked_truth);
-        {  // The exact flight reversed, flown by the model on the current map.
-          std::vector<Vec3> back(m->trajectory_.rbegin(), m->trajectory_.rend());
-          planner::Path dense2;
-          static std::vector<Vec3> mem2(std::size_t{1} << 20);  // not mem: dense still reads it
-          dense2.init(mem2.data(), mem2.size());
-          planner::densify(back, 0.1, dense2);
-          planner::TetherModel scratch2;
-          scratch2.init(cs2.data(), snaps2.data(), planner::TetherLimits{}, tc);
-          const planner::TetherPrediction pf =
-              m->explorer_->tether().predict(m->explorer_->map().obstacles(), dense2.span().subspan(1), scratch2);
-          std::fprintf(stderr, "  flight reversed (%zu points): max %.1f end %.1f cp %u ok %d degraded %d\n", back.size(), pf.max_length, pf.end_length,
-                       pf.end_contacts, pf.ok, pf.degraded);
-          TrueTether tf = *m->true_tether_, tc2 = *m->true_tether_;
-          for (const Vec3& q : dense2.span().subspan(1)) tf.step(q);
-          tf.settle(100000);
-          for (const Vec3& q : dense.span().subspan(1)) tc2.step(q);
-          tc2.settle(100000);
-          std::fprintf(stderr, "  truth now %.1f; flight reversed: end %.1f (%zu contacts); raw chain reversed: end %.1f (%zu contacts)\n",
-                       m->true_tether_->length(), tf.length(), tf.contact_count(), tc2.length(), tc2.contact_count());
-          if (m->shadow_) {  // the model's algorithm on the truth's voxels, along the same two
-            planner::TetherModel s1, s2;
-            s1.init(cs2.data(), snaps2.data(), planner::TetherLimits{}, tc);
-            const planner::TetherPrediction a = m->shadow_->predict(m->world_->truth(), dense2.span().subspan(1), s1);
-            s2.init(cs2.data(), snaps2.data(), planner::TetherLimits{}, tc);
-            const planner::TetherPrediction b = m->shadow_->predict(m->world_->truth(), dense.span().subspan(1), s2);
-            std::fprintf(stderr, "  shadow now %.1f; flight reversed: end %.1f; raw chain reversed: end %.1f\n", m->shadow_->length(),
-                         a.end_length, b.end_length);
-          }
-        }
+        std::fprintf(stderr, "  flight reversed (%zu points): max %.1f end %.1f cp %u ok %d degraded %d\n", back.size(), pf.max_length,
+                     pf.end_length, pf.end_contacts, pf.ok, pf.degraded);
+        const TrueTether tf = truth_along(dense2), tc2 = truth_along(dense);
+        std::fprintf(stderr, "  truth now %.1f; flight reversed: end %.1f (%zu contacts); raw chain reversed: end %.1f (%zu contacts)\n",
+                     m->true_tether_->length(), tf.length(), tf.contact_count(), tc2.length(), tc2.contact_count());
+        if (m->shadow_)
+          std::fprintf(stderr, "  shadow now %.1f; flight reversed: end %.1f; raw chain reversed: end %.1f\n", m->shadow_->length(),
+                       predict(*m->shadow_, m->world_->truth(), dense2).end_length,
+                       predict(*m->shadow_, m->world_->truth(), dense).end_length);
       }
       // The prediction along T^t_CPG with other settings of the scratch model.
       static std::vector<planner::Contact> cs(64), snaps(64 * 4);
