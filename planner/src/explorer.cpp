@@ -163,13 +163,18 @@ void Explorer::follow_way_home(const Vec3& prev, const Vec3& pos) {
     rth_vias_.clear();
     return;
   }
-  const CollisionSpace& xi = map_.xi();
+  // Homotopy in the tether's space (obstacles(): every non-free voxel), not in Ξ^E: what must
+  // stay is the way the tether goes round things, and a chord the drone cannot fly is bridged
+  // when the retrace is built. In Ξ^E a breadcrumb that the map's erosion has since swallowed
+  // (or a tiny triangle grazing a voxel corner) could never come off: the retrace led back to
+  // it on every replan, and stope-incline seed 4 flew a 4 m loop for 260 s on its way home.
+  const CollisionSpace& space = map_.obstacles();
   auto top = [&]() -> const Vec3& { return rth_vias_.empty() ? crumbs[rth_k_] : rth_vias_.back(); };
   // The chord from the drone to the next point stays homotopic to the way flown since while the
   // triangle over the last move is free; where it is not, the last position is kept as a via.
   // With the vias full, the progress is given up: the whole chain again (homotopic, but it
   // leads back along the breadcrumbs laid on the way home), counted in way_home_overflows.
-  if ((pos - prev).norm() > 1e-9 && !xi.triangle_free(top(), prev, pos)) {
+  if ((pos - prev).norm() > 1e-9 && !space.triangle_free(top(), prev, pos)) {
     if (rth_vias_.full()) {
       ++diag_.way_home_overflows;
       rth_given_up_ = true;
@@ -183,7 +188,7 @@ void Explorer::follow_way_home(const Vec3& prev, const Vec3& pos) {
     const bool via = !rth_vias_.empty();
     if (!via && rth_k_ == 0) break;
     const Vec3& t1 = via ? (rth_vias_.size() > 1 ? rth_vias_[rth_vias_.size() - 2] : crumbs[rth_k_]) : crumbs[rth_k_ - 1];
-    if ((t1 - pos).norm() > LocalPlanner::kFanReach || !xi.triangle_free(pos, t0, t1)) break;
+    if ((t1 - pos).norm() > LocalPlanner::kFanReach || !space.triangle_free(pos, t0, t1)) break;
     if (via) rth_vias_.pop_back();
     else --rth_k_;
   }

@@ -119,3 +119,23 @@ TEST(Mission, AShortTetherIsNeverExceeded) {
   EXPECT_TRUE(r.returned_home) << r.end_state;
   EXPECT_LT(r.explored_fraction, 0.9) << "the rest is out of reach";
 }
+
+// The way home retraces the flight (shortened), so it is never much longer than the way out.
+// Seed 4 of stope-incline once flew a 4 m loop for 260 s on its way home (305 m back after
+// 266 m out): a breadcrumb the map's erosion had swallowed could not come off the retrace.
+TEST(Mission, TheWayHomeIsNoLongerThanTheWayOut) {
+  MissionConfig c;
+  c.world = "stope-incline";
+  c.seed = 4;
+  auto m = make(c);
+  ASSERT_TRUE(m);
+  const auto& r = m->run();
+  ASSERT_TRUE(r.returned_home) << r.end_state;
+  double out = 0, back = 0;
+  const auto& s = m->samples();
+  for (std::size_t i = 1; i < s.size(); ++i)
+    (s[i].state == planner::MissionState::kReturnHome ? back : out) += (s[i].p - s[i - 1].p).norm();
+  EXPECT_GT(back, 0.0);
+  EXPECT_LE(back, out + 5.0) << "out " << out << " m, back " << back << " m";
+  EXPECT_LE(r.final_tether_m, 0.5);
+}
