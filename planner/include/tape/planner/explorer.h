@@ -74,7 +74,12 @@ struct ExplorerConfig {
   // free) keeps the path being flown unless the new plan's f is lower by this fraction: without
   // it the drone can dither between two routes as scans flicker voxels (measured: stope-narrow
   // seed 4 flew 1.5 km, alternating every 0.6 s). 0: always take the new plan (the paper).
-  double keep_margin = 0.02;
+  // 0.10: one contact point more or less in a prediction is k4 = 10 in f (~3 % of a typical f),
+  // and predictions of nearly the same path differ by that much; at 0.02 such noise flipped the
+  // route every replan (stope-incline seed 8 hovered 40 s short of a pocket). On the 24 missions
+  // (three worlds, seeds 1-8) 0.02 / 0.05 / 0.10 / 0.15 / 0.20 flew 8788 / 7718 / 7807 / 7774 /
+  // 8092 m; 0.10 alone kept every tether below L_MAX and home and 23 of 24 explored ≥ 0.99.
+  double keep_margin = 0.10;
   bool incremental_clusters = false;  // GlobalConfig::incremental_clusters (off: see there)
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
   rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
