@@ -14,7 +14,11 @@ LINK=udp:127.0.0.1:14650
 cd /tmp
 stamp() { echo "HIL: $(cut -d' ' -f1 /proc/uptime) s: $*"; }
 
-candump -L vcan0 > can.log &
+# A 4 MiB receive buffer: with the host loaded the emulated guest can starve candump for a while,
+# and a full default buffer drops frames from the log (not from the bus: the emulators counted no
+# tx drops), which the strict decode then reports as broken transfers.
+echo 4194304 > /proc/sys/net/core/rmem_max 2>/dev/null
+candump -L -r 4194304 vcan0 > can.log &
 dump=$!
 # The tether geometry the spool sees is 0 m: always slack, so the spool follows the planner's model.
 tape emu --can vcan0 --geometric-length 0 > emu.log 2>&1 &
