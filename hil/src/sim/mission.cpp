@@ -369,6 +369,24 @@ void Mission::local_task(void* self, const rt::Tick& t) {
       }
     }
   }
+  if (const char* uw = std::getenv("TAPE_DEBUG_UNWIND")) {
+    // PERIOD[,FROM] seconds: a copy of the true tether flown back along the exact flight so far.
+    // Finds the moment the flight reversed stops bringing the tether home (stope-large seed 1:
+    // 0 m up to t = 944.3 s, 149 m from 944.4 s, after a release on a huge pillar 5 m below the
+    // dome whose triangle was free by a dense check).
+    double per = 50, from = 0;
+    std::sscanf(uw, "%lf,%lf", &per, &from);
+    const double now = rt::to_seconds(t.release);
+    if (per > 0 && now >= from && now >= m->debug_unwind_next_) {
+      m->debug_unwind_next_ = now + per;
+      TrueTether back = *m->true_tether_;
+      for (auto it = m->trajectory_.rbegin(); it != m->trajectory_.rend(); ++it) back.step(*it);
+      back.settle(100000);
+      std::fprintf(stderr, "unwind t=%.1f pos (%.1f %.1f %.1f) true L=%.2f (%zu vertices); the flight reversed ends with %.2f (%zu vertices)\n",
+                   now, m->pos_.x(), m->pos_.y(), m->pos_.z(), m->true_tether_->length(), m->true_tether_->polyline().size(),
+                   back.length(), back.polyline().size());
+    }
+  }
   if (std::getenv("TAPE_DEBUG_TRUTH")) {
     const auto cs = m->explorer_->tether().contacts();
     static bool bad_before = false;

@@ -176,6 +176,7 @@ class Mission {
   // TAPE_DEBUG_SHADOW: the planner's tether model flown on the truth (model error vs map error).
   std::unique_ptr<planner::TetherModel> shadow_;
   std::vector<planner::Contact> shadow_mem_;
+  double debug_unwind_next_ = 0;  // TAPE_DEBUG_UNWIND: mission time of the next probe
   std::unique_ptr<TrueTether> string_on_map_;  // TAPE_DEBUG_SHADOW: the truth's string pulling on the planner's map
   std::unique_ptr<CanRig> can_;
   rt::LockstepRunner runner_;
