@@ -78,7 +78,7 @@ struct ExplorerConfig {
   // and predictions of nearly the same path differ by that much; at 0.02 such noise flipped the
   // route every replan (stope-incline seed 8 hovered 40 s short of a pocket). On the 24 missions
   // (three worlds, seeds 1-8) 0.02 / 0.05 / 0.10 / 0.15 / 0.20 flew 8788 / 7718 / 7807 / 7774 /
-  // 8092 m; 0.10 alone kept every tether below L_MAX and home and 23 of 24 explored ≥ 0.99.
+  // 8092 m; 0.10 kept every tether below L_MAX and home with 23 of 24 explored ≥ 0.99 (0.15: 20).
   double keep_margin = 0.10;
   bool incremental_clusters = false;  // GlobalConfig::incremental_clusters (off: see there)
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
