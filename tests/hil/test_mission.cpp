@@ -133,8 +133,11 @@ TEST(Mission, TheWayHomeIsNoLongerThanTheWayOut) {
   ASSERT_TRUE(r.returned_home) << r.end_state;
   double out = 0, back = 0;
   const auto& s = m->samples();
-  for (std::size_t i = 1; i < s.size(); ++i)
-    (s[i].state == planner::MissionState::kReturnHome ? back : out) += (s[i].p - s[i - 1].p).norm();
+  for (std::size_t i = 1; i < s.size(); ++i) {
+    const double step = (s[i].p - s[i - 1].p).norm();
+    if (s[i].state == planner::MissionState::kExplore) out += step;
+    if (s[i].state == planner::MissionState::kReturnHome) back += step;
+  }
   EXPECT_GT(back, 0.0);
   EXPECT_LE(back, out + 5.0) << "out " << out << " m, back " << back << " m";
   EXPECT_LE(r.final_tether_m, 0.5);

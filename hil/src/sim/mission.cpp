@@ -196,6 +196,15 @@ void print_true_tether(const World& w, const TrueTether& t) {
     std::fprintf(stderr, " (%.4f %.4f %.4f)%s", q.x(), q.y(), q.z(), w.truth().point_free(q) ? "" : "!");
 }
 
+// Debug: a copy of the true tether flown through [first, last) and settled.
+template <class It>
+TrueTether true_tether_along(const TrueTether& from, It first, It last) {
+  TrueTether t = from;
+  for (; first != last; ++first) t.step(*first);
+  t.settle(100000);
+  return t;
+}
+
 }  // namespace
 
 void Mission::sensor_task(void* self, const rt::Tick&) {
@@ -315,10 +324,8 @@ void Mission::local_task(void* self, const rt::Tick& t) {
           return from.predict(space, p.span().subspan(1), scratch);
         };
         auto truth_along = [&](const planner::Path& p) {
-          TrueTether t2 = *m->true_tether_;
-          for (const Vec3& q : p.span().subspan(1)) t2.step(q);
-          t2.settle(100000);
-          return t2;
+          const auto rest = p.span().subspan(1);
+          return true_tether_along(*m->true_tether_, rest.begin(), rest.end());
         };
         const auto crumbs = m->explorer_->global().roadmap().nodes();
         std::vector<Vec3> chain{m->pos_};
@@ -379,9 +386,7 @@ void Mission::local_task(void* self, const rt::Tick& t) {
     const double now = rt::to_seconds(t.release);
     if (per > 0 && now >= from && now >= m->debug_unwind_next_) {
       m->debug_unwind_next_ = now + per;
-      TrueTether back = *m->true_tether_;
-      for (auto it = m->trajectory_.rbegin(); it != m->trajectory_.rend(); ++it) back.step(*it);
-      back.settle(100000);
+      const TrueTether back = true_tether_along(*m->true_tether_, m->trajectory_.rbegin(), m->trajectory_.rend());
       std::fprintf(stderr, "unwind t=%.1f pos (%.1f %.1f %.1f) true L=%.2f (%zu vertices); the flight reversed ends with %.2f (%zu vertices)\n",
                    now, m->pos_.x(), m->pos_.y(), m->pos_.z(), m->true_tether_->length(), m->true_tether_->polyline().size(),
                    back.length(), back.polyline().size());

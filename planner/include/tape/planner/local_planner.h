@@ -11,10 +11,10 @@
 //
 // with the paper's rules: with one contact point (the tether straight from home) and a return
 // home, T_G alone; T_CPG and T^t_CPG need more than one contact; T_HG and T^t_HG are not built
-// when the goal is home (T^t_HG's slot then holds the retrace, below). The tether terms come from the tether model flown along each option
-// from its current state (TetherModel::predict), in the obstacle space. Contact points lie on
-// obstacle corners, outside Ξ^E: each is replaced by the nearest Ξ^E point before it is used as a
-// path-segment end.
+// when the goal is home (T^t_HG's slot then holds the retrace, below). The tether terms come
+// from the tether model flown along each option from its current state (TetherModel::predict),
+// in the obstacle space. Contact points lie on obstacle corners, outside Ξ^E: each is replaced by
+// the nearest Ξ^E point before it is used as a path-segment end.
 //
 // On the way home (the goal is home) T_HG and T^t_HG have nothing to do, and T^t_HG's slot holds
 // the retrace: the flown path reversed (the drone, the breadcrumbs back to home) shortened by a
