@@ -96,6 +96,8 @@ void FrontierProcessor::plan(rt::MemoryPlan& plan, const FrontierLimits& l) {
   plan.add<std::uint64_t>("frontier.cell_marks", kCellMarkBits / 64);
   plan.add<std::uint64_t>("frontier.search_marks", kSearchMarkBits / 64);
   plan.add<Range>("frontier.split_stack", 64);
+  plan.add<Flood>("frontier.flood", l.max_frontier_voxels);
+  plan.add<FrontierVoxel>("frontier.split_tmp", l.max_frontier_voxels);
 }
 
 bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
@@ -110,6 +112,8 @@ bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
   cell_marks_ = carver.take<std::uint64_t>("frontier.cell_marks", kCellMarkBits / 64);
   search_marks_ = carver.take<std::uint64_t>("frontier.search_marks", kSearchMarkBits / 64);
   auto* st = carver.take<Range>("frontier.split_stack", 64);
+  auto* fl = carver.take<Flood>("frontier.flood", l.max_frontier_voxels);
+  split_tmp_ = carver.take<FrontierVoxel>("frontier.split_tmp", l.max_frontier_voxels);
   if (!carver.ok()) return false;
   collected_.init(col, l.max_frontier_voxels);
   order_.init(ord, l.max_frontier_voxels);
@@ -118,32 +122,56 @@ bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
   candidates_.init(ca, ncand);
   pick_.init(pk, ncand);
   stack_.init(st, 64);
+  flood_.init(fl, l.max_frontier_voxels);
   valid_ = false;
   return true;
 }
 
+namespace {
+
+// Ties for m_c (a symmetric cluster has several voxels equally close to its centroid) go by a
+// hash of the voxel index: by the index itself they would always go to the lowest voxel.
+std::uint32_t tie_key(std::uint32_t i) {
+  std::uint64_t x = i * 0x9E3779B97F4A7C15ull;
+  x ^= x >> 31;
+  return static_cast<std::uint32_t>(x >> 16);
+}
+
+}  // namespace
+
 void FrontierProcessor::shape(PlannerMap& map, Candidate& k) {
+  // In voxel units with integer sums, and ties broken by index: the result depends on the
+  // cluster's voxels, not on the order clustering found them in.
   const GridGeometry& g = map.grid();
   Cluster& c = k.c;
-  Vec3 sum = Vec3::Zero();
-  c.box.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
-  c.box.hi = Vec3::Constant(-std::numeric_limits<double>::infinity());
+  std::int64_t sum[3] = {0, 0, 0};
+  int lo[3] = {INT16_MAX, INT16_MAX, INT16_MAX}, hi[3] = {INT16_MIN, INT16_MIN, INT16_MIN};
   for (std::uint32_t i = 0; i < c.count; ++i) {
     const FrontierVoxel& v = order_[c.first + i];
-    const Vec3 p = g.center(v.x, v.y, v.z);
-    sum += p;
-    c.box.lo = c.box.lo.cwiseMin(p);
-    c.box.hi = c.box.hi.cwiseMax(p);
+    const int p[3] = {v.x, v.y, v.z};
+    for (int a = 0; a < 3; ++a) {
+      sum[a] += p[a];
+      lo[a] = std::min(lo[a], p[a]);
+      hi[a] = std::max(hi[a], p[a]);
+    }
   }
-  c.centroid = sum / static_cast<double>(c.count);
+  const double n = static_cast<double>(c.count);
+  const double m[3] = {static_cast<double>(sum[0]) / n, static_cast<double>(sum[1]) / n,
+                       static_cast<double>(sum[2]) / n};
+  c.centroid = g.origin + g.resolution * Vec3(m[0] + 0.5, m[1] + 0.5, m[2] + 0.5);
+  c.box.lo = g.center(lo[0], lo[1], lo[2]);
+  c.box.hi = g.center(hi[0], hi[1], hi[2]);
   double best = std::numeric_limits<double>::infinity();
+  std::uint32_t best_key = 0;
   for (std::uint32_t i = 0; i < c.count; ++i) {
     const FrontierVoxel& v = order_[c.first + i];
-    const Vec3 p = g.center(v.x, v.y, v.z);
-    const double d = (p - c.centroid).squaredNorm();
-    if (d < best) {
+    const double dx = v.x - m[0], dy = v.y - m[1], dz = v.z - m[2];
+    const double d = dx * dx + dy * dy + dz * dz;
+    const std::uint32_t key = tie_key(v.index);
+    if (d < best || (d == best && key < best_key)) {
       best = d;
-      c.mc = p;
+      best_key = key;
+      c.mc = g.center(v.x, v.y, v.z);
     }
   }
   k.shaped = true;
@@ -202,15 +230,58 @@ struct RangeStats {
   int lo[3] = {INT16_MAX, INT16_MAX, INT16_MAX};
   int hi[3] = {INT16_MIN, INT16_MIN, INT16_MIN};
   std::int64_t sum[3] = {0, 0, 0};
-  void add(const FrontierVoxel& v) {
-    const int c[3] = {v.x, v.y, v.z};
+  // Adds voxels [v, v + n): the three coordinates in the lanes of one vector (GCC's vector
+  // extensions: SSE2 on x86-64, NEON on aarch64), bounds in 16-bit lanes, sums in 32-bit lanes
+  // moved to 64 bits every 2^15 voxels (2^15 · 2^15 fits). Splitting calls this for every half.
+  void add(const FrontierVoxel* v, std::uint32_t n) {
+    using H = std::int16_t __attribute__((vector_size(8)));
+    using W = std::int32_t __attribute__((vector_size(16)));
+    H l = {static_cast<std::int16_t>(lo[0]), static_cast<std::int16_t>(lo[1]), static_cast<std::int16_t>(lo[2]), 0};
+    H h = {static_cast<std::int16_t>(hi[0]), static_cast<std::int16_t>(hi[1]), static_cast<std::int16_t>(hi[2]), 0};
+    for (std::uint32_t done = 0; done < n;) {
+      const std::uint32_t end = std::min(n, done + (1u << 15));
+      W s = {0, 0, 0, 0};
+      for (std::uint32_t i = done; i < end; ++i) {
+        const H c = {v[i].x, v[i].y, v[i].z, 0};
+        l = c < l ? c : l;
+        h = c > h ? c : h;
+        s += __builtin_convertvector(c, W);
+      }
+      for (int a = 0; a < 3; ++a) sum[a] += s[a];
+      done = end;
+    }
     for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], c[a]);
-      hi[a] = std::max(hi[a], c[a]);
-      sum[a] += c[a];
+      lo[a] = l[a];
+      hi[a] = h[a];
     }
   }
 };
+
+// Partitions [b, b + n) by coordinate A, the voxels below the mean (c · n < sum, exact) first, and
+// accumulates both halves' bounds and sums on the way; returns the size of the first half. Without
+// branches (a cut at the mean is a coin toss per voxel for a branch predictor): each voxel is
+// written to the front or the back of `tmp`, which is then copied back. The halves' orders differ
+// from std::partition's, their sets do not.
+template <int A>
+std::uint32_t partition_at_mean(FrontierVoxel* b, std::uint32_t n, const std::int64_t (&sum)[3], FrontierVoxel* tmp,
+                                RangeStats& ls, RangeStats& rs) {
+  const std::int64_t nn = n, s_a = sum[A];
+  std::uint32_t j = 0, back = n;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const FrontierVoxel v = b[i];
+    const int c = A == 0 ? v.x : A == 1 ? v.y : v.z;
+    const bool left = c * nn < s_a;
+    tmp[left ? j : back - 1] = v;
+    j += left;
+    back -= !left;
+  }
+  std::memcpy(b, tmp, n * sizeof(FrontierVoxel));
+  // The halves' bounds and sums: two plain passes (as fast as accumulating them in the loop above,
+  // which runs out of registers).
+  ls.add(b, j);
+  rs.add(b + j, n - j);
+  return j;
+}
 
 }  // namespace
 
@@ -230,7 +301,7 @@ void FrontierProcessor::split_and_emit(PlannerMap& map, std::uint32_t first, std
   };
   {
     RangeStats root;
-    for (std::uint32_t k = 0; k < count; ++k) root.add(order_[first + k]);
+    root.add(order_.data() + first, count);
     stack_.clear();
     stack_.push_back(make(first, count, root));
   }
@@ -244,32 +315,11 @@ void FrontierProcessor::split_and_emit(PlannerMap& map, std::uint32_t first, std
     const bool too_big = r.count > limits_.max_cluster_voxels || longest > max_extent;
     if (too_big && r.count >= 2 && stack_.size() + 2 <= stack_.capacity()) {
       // Cut at the mean along the longest axis; both halves are non-empty because the extent > 0.
-      // The partition is std::partition's (bidirectional: from both ends, swapping misplaced
-      // pairs), written out so that it also accumulates each half's bounds and sums.
-      const double cut = static_cast<double>(r.sum[axis]) / static_cast<double>(r.count);
-      auto left_of = [&](const FrontierVoxel& v) {
-        const int c = axis == 0 ? v.x : axis == 1 ? v.y : v.z;
-        return c < cut;
-      };
       RangeStats ls, rs;
       FrontierVoxel* b = order_.data() + r.first;
-      FrontierVoxel* f = b;
-      FrontierVoxel* l = b + r.count;
-      for (;;) {
-        while (f != l && left_of(*f)) ls.add(*f++);
-        if (f == l) break;
-        // *f belongs right; find a left one from the back.
-        --l;
-        while (f != l && !left_of(*l)) rs.add(*l--);
-        if (f == l) {
-          rs.add(*f);
-          break;
-        }
-        std::swap(*f, *l);
-        ls.add(*f++);
-        rs.add(*l);
-      }
-      const auto left = static_cast<std::uint32_t>(f - b);
+      const std::uint32_t left = axis == 0   ? partition_at_mean<0>(b, r.count, r.sum, split_tmp_, ls, rs)
+                                 : axis == 1 ? partition_at_mean<1>(b, r.count, r.sum, split_tmp_, ls, rs)
+                                             : partition_at_mean<2>(b, r.count, r.sum, split_tmp_, ls, rs);
       if (left > 0 && left < r.count) {
         ++stats_.splits;
         stack_.push_back(make(r.first + left, r.count - left, rs));
@@ -387,7 +437,8 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
   for (const Candidate& k : candidates_)
     for (std::uint32_t i = 0; i < k.c.count; ++i) settle(order_[k.c.first + i]);
   for (const FrontierVoxel& v : rest_) settle(v);
-  for (std::size_t k = 0; k < map.frontier_block_count(); ++k) {
+  // (Afresh, nothing is kept, and only stale() reads the marks.)
+  for (std::size_t k = 0; !fresh && k < map.frontier_block_count(); ++k) {
     const std::uint32_t b = map.frontier_block(k);
     int lo[3], hi[3];
     map.block_bounds(b, lo, hi);
@@ -473,50 +524,82 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
   stats_.reclustered = static_cast<std::uint32_t>(collected_.size());
   stats_.frontier_voxels = kept_voxels + stats_.reclustered;
 
-  // 4. Cluster: 26-connected components among the pending voxels, breadth first; the BFS queue is
-  // order_ itself, after the kept voxels. Pending bits are cleared as voxels join a component.
-  // Neighbours are visited in (dz, dy, dx) order; the three x-neighbours of a row come from one
-  // mask row (and the adjacent block's edge bit at a block boundary).
-  // Word and voxel indices of the neighbours by strides from the voxel's own (one block row in y is
-  // 8 · blocks_x words, one block layer in z 8 · blocks_x · blocks_y).
+  // 4. Cluster: 26-connected components among the pending voxels, by flooding whole mask words:
+  // a queue entry is one word (an 8 × 8 layer of a block) with the bits that joined the component
+  // there. Its word is closed in the plane first (dilate, AND the pending bits, repeat); then its
+  // dilation reaches the 26 other words around it (the word above and below, and the 8 neighbours
+  // of each of the three layers in the blocks beside it; only those the bits touch). Pending bits
+  // are cleared as they join and appended to order_ after the kept voxels. A frontier is a surface,
+  // a few voxels per word, so this is 2–3× fewer steps than visiting the voxels one by one. Which
+  // voxels form a component does not depend on the order they are found in, nor does any output
+  // (the splits cut sets; shape() breaks ties by index).
+  // Word strides: one block in y is 8 · blocks_x words, one block in z 8 · blocks_x · blocks_y.
+  constexpr std::uint64_t kCol0 = 0x0101010101010101ull, kCol7 = 0x8080808080808080ull;
+  const int bnz = (g.nz + 7) >> 3;
   const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(bnx) * 8, sz = sy * bny;
-  const std::ptrdiff_t vy = g.nx, vz = static_cast<std::ptrdiff_t>(g.nx) * g.ny;
+  auto xdil = [](std::uint64_t m) { return m | ((m << 1) & ~kCol0) | ((m >> 1) & ~kCol7); };
+  auto ydil = [](std::uint64_t m) { return m | (m << 8) | (m >> 8); };
+  // Appends the voxels of `bits` in word `wi` (block bx, by, bz; layer lz) to order_ and queues
+  // them. Cannot overflow: the pending voxels are all in collected_, which fits in what the kept
+  // voxels leave of order_, and every entry holds at least one of them.
+  auto take = [&](std::ptrdiff_t wi, std::uint64_t bits, int bx, int by, int z) {
+    pend[wi] &= ~bits;
+    flood_.push_back({bits, static_cast<std::uint32_t>(wi), static_cast<std::uint32_t>(order_.size())});
+    const int x0 = bx << 3, y0 = by << 3;
+    while (bits) {
+      const int t = __builtin_ctzll(bits);
+      bits &= bits - 1;
+      const int x = x0 + (t & 7), y = y0 + (t >> 3);
+      order_.push_back({g.index(x, y, z), static_cast<std::int16_t>(x), static_cast<std::int16_t>(y),
+                        static_cast<std::int16_t>(z)});
+    }
+  };
   for (const FrontierVoxel& seed : collected_) {
-    std::uint64_t& sw = pend[word_at(seed.x, seed.y, seed.z)];
-    if (!(sw & bit_of(seed.x, seed.y))) continue;
+    const std::size_t sw = word_at(seed.x, seed.y, seed.z);
+    if (!(pend[sw] & bit_of(seed.x, seed.y))) continue;
     const auto first = static_cast<std::uint32_t>(order_.size());
-    sw &= ~bit_of(seed.x, seed.y);
-    order_.push_back(seed);
-    for (std::size_t head = first; head < order_.size(); ++head) {
-      const FrontierVoxel v = order_[head];
-      const int x = v.x, y = v.y, z = v.z;
-      const int xl = x & 7, yl = y & 7, zl = z & 7;
-      const auto base = static_cast<std::ptrdiff_t>(word_at(x, y, z)) - zl;  // the block's first word
+    flood_.clear();
+    take(static_cast<std::ptrdiff_t>(sw), bit_of(seed.x, seed.y), seed.x >> 3, seed.y >> 3, seed.z);
+    for (std::size_t head = 0; head < flood_.size(); ++head) {
+      const Flood e = flood_[head];
+      const FrontierVoxel& v0 = order_[e.voxel];  // its block's coordinates, without dividing
+      const int lz = v0.z & 7, bx = v0.x >> 3, by = v0.y >> 3, bz = v0.z >> 3;
+      std::uint64_t m = e.mask;
+      for (std::uint64_t grown = m;;) {
+        const std::uint64_t d = ydil(xdil(grown)) & pend[e.word];
+        if (!d) break;
+        take(e.word, d, bx, by, (bz << 3) + lz);
+        flood_.pop_back();  // its bits spread with m
+        m |= d;
+        grown = d;
+      }
+      // The in-plane dilation of m towards the blocks at dx, dy = -1, 0, +1 (x = 0 ↔ 7 and row
+      // 0 ↔ 7 across a boundary): the same for the three layers, so it is listed once.
+      struct Reach {
+        std::ptrdiff_t offset;  // in words, within the layer
+        std::uint64_t mask;
+        int dx, dy;
+      };
+      Reach reach[9];
+      int nreach = 0;
+      const std::uint64_t xs[3] = {bx > 0 ? (m & kCol0) << 7 : 0, xdil(m), bx + 1 < bnx ? (m & kCol7) >> 7 : 0};
+      for (int dx = -1; dx <= 1; ++dx) {
+        const std::uint64_t xm = xs[dx + 1];
+        if (!xm) continue;
+        const std::uint64_t ys[3] = {by > 0 ? xm << 56 : 0, ydil(xm), by + 1 < bny ? xm >> 56 : 0};
+        for (int dy = -1; dy <= 1; ++dy)
+          if (ys[dy + 1]) reach[nreach++] = {dx * 8 + dy * sy, ys[dy + 1], dx, dy};
+      }
       for (int dz = -1; dz <= 1; ++dz) {
-        const int zz = z + dz;
-        if (zz < 0 || zz >= g.nz) continue;
-        const std::ptrdiff_t wz = base + (zl + dz < 0 ? -sz : zl + dz > 7 ? sz : 0) + (zz & 7);
-        for (int dy = -1; dy <= 1; ++dy) {
-          const int yy = y + dy;
-          if (yy < 0 || yy >= g.ny) continue;
-          const std::ptrdiff_t wi = wz + (yl + dy < 0 ? -sy : yl + dy > 7 ? sy : 0);
-          // win bit j is voxel x' = (x & ~7) + j - 1, j = 0..9 (the x-neighbour blocks are ±8 words).
-          const int shift = (yy & 7) << 3;
-          std::uint32_t win = static_cast<std::uint32_t>((pend[wi] >> shift) & 0xFF) << 1;
-          if (xl == 0 && x > 0) win |= static_cast<std::uint32_t>((pend[wi - 8] >> (shift + 7)) & 1);
-          if (xl == 7 && x + 1 < g.nx) win |= static_cast<std::uint32_t>(pend[wi + 8] >> shift & 1) << 9;
-          std::uint32_t m = (win >> xl) & 7;
-          const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(v.index) + dy * vy + dz * vz;
-          while (m) {
-            const int t = __builtin_ctz(m);
-            m &= m - 1;
-            const int xx = x - 1 + t;
-            pend[xl + t - 1 < 0 ? wi - 8 : xl + t - 1 > 7 ? wi + 8 : wi] &= ~bit_of(xx, yy);
-            // Cannot overflow: the pending voxels are all in collected_, which fits in what the
-            // kept voxels leave of order_.
-            order_.push_back({static_cast<std::uint32_t>(row + t - 1), static_cast<std::int16_t>(xx),
-                              static_cast<std::int16_t>(yy), static_cast<std::int16_t>(zz)});
-          }
+        const int l2 = lz + dz, dbz = l2 < 0 ? -1 : l2 > 7 ? 1 : 0;
+        if (bz + dbz < 0 || bz + dbz >= bnz) continue;
+        const std::ptrdiff_t wz = static_cast<std::ptrdiff_t>(e.word) - lz + (l2 & 7) + dbz * sz;
+        const int z2 = (bz << 3) + lz + dz;
+        for (int k = 0; k < nreach; ++k) {
+          const Reach& r = reach[k];
+          if (dz == 0 && r.offset == 0) continue;  // its own word: closed above
+          const std::uint64_t t = r.mask & pend[wz + r.offset];
+          if (t) take(wz + r.offset, t, bx + r.dx, by + r.dy, z2);
         }
       }
     }

@@ -321,9 +321,12 @@ bool PlannerMap::nearest_xi(const Vec3& p, double max_dist, bool need_sight, Vec
     const double shell_min = (r - 1) * grid_.resolution;
     if (found && shell_min > 0 && shell_min * shell_min > best) break;
     for (int z = cz - r; z <= cz + r; ++z)
-      for (int y = cy - r; y <= cy + r; ++y)
-        for (int x = cx - r; x <= cx + r; ++x) {
-          if (std::abs(x - cx) != r && std::abs(y - cy) != r && std::abs(z - cz) != r) continue;
+      for (int y = cy - r; y <= cy + r; ++y) {
+        // On the shell: the whole row on its z or y faces, else only its two ends (same order
+        // as a scan of the cube, so ties go the same way).
+        const bool face = std::abs(z - cz) == r || std::abs(y - cy) == r;
+        const int step = face || r == 0 ? 1 : 2 * r;
+        for (int x = cx - r; x <= cx + r; x += step) {
           if (!grid_.in_bounds(x, y, z)) continue;
           const std::uint32_t i = grid_.index(x, y, z);
           if (!(cell_[i] & kXiBit)) continue;
@@ -335,6 +338,7 @@ bool PlannerMap::nearest_xi(const Vec3& p, double max_dist, bool need_sight, Vec
           *out = c;
           found = true;
         }
+      }
   }
   return found;
 }

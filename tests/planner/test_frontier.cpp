@@ -6,6 +6,7 @@
 #include "map_fixture.h"
 #include "tape/planner/frontier.h"
 #include "tape/rt/alloc_guard.h"
+#include "tape/rt/prng.h"
 
 using namespace tape;
 using namespace tape::planner;
@@ -312,4 +313,71 @@ TEST(Frontier, IncrementalPassesAreAllocationFree) {
     fr.fp.process(f.map, filters, c);
   }
   EXPECT_EQ(g.allocations(), 0u) << g.describe();
+}
+
+// Clustering floods whole mask words (8 × 8 voxels) across block boundaries; a reference labels
+// the same frontier voxel by voxel (union-find over the 26 neighbours). Random free voxels in
+// unknown space, each a frontier voxel, at densities around the percolation threshold, in a
+// volume whose edges cut its blocks (10.25 × 9.25 × 5.25 m at 0.25 m: 41 × 37 × 21 voxels).
+TEST(Frontier, ClustersAreExactlyThe26ConnectedComponents) {
+  FrontierLimits l;
+  l.min_cluster_voxels = 1;
+  l.max_cluster_voxels = 1u << 20;
+  l.max_cluster_extent = 1e6;  // no splits: clusters are the components
+  l.max_clusters = 1u << 15;
+  for (const double density : {0.05, 0.12, 0.2}) {
+    MapFixture f(tape::test::box_limits(10.25, 9.25, 5.25, 0.25, 0.25));
+    const auto& g = f.map.grid();
+    rt::Rng rng(static_cast<std::uint64_t>(density * 1000));
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x)
+          if (rng.uniform01() < density) f.map.set(x, y, z, Occupancy::kFree);
+    // Reference: union-find over the frontier voxels.
+    const std::uint32_t n = g.voxel_count();
+    std::vector<std::uint32_t> parent(n);
+    for (std::uint32_t i = 0; i < n; ++i) parent[i] = i;
+    auto find = [&](std::uint32_t i) {
+      while (parent[i] != i) i = parent[i] = parent[parent[i]];
+      return i;
+    };
+    std::size_t frontier = 0;
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x) {
+          const std::uint32_t i = g.index(x, y, z);
+          if (!f.map.is_frontier(i)) continue;
+          ++frontier;
+          for (int dz = -1; dz <= 1; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx)
+                if (g.in_bounds(x + dx, y + dy, z + dz) && f.map.is_frontier(g.index(x + dx, y + dy, z + dz)))
+                  parent[find(i)] = find(g.index(x + dx, y + dy, z + dz));
+        }
+    std::size_t components = 0;
+    for (std::uint32_t i = 0; i < n; ++i) components += f.map.is_frontier(i) && find(i) == i;
+    ASSERT_GT(frontier, 100u);
+
+    Frontiers fr(l);
+    const FrontierStats& s = fr.fp.process(f.map, FrontierFilters{});
+    ASSERT_EQ(s.frontier_voxels, frontier);
+    EXPECT_EQ(s.components, components) << "density " << density;
+    ASSERT_EQ(s.clusters, components);
+    // Each cluster is one whole reference component: one root, and as many voxels.
+    std::vector<std::uint32_t> size_of_root(n, 0);
+    for (std::uint32_t i = 0; i < n; ++i)
+      if (f.map.is_frontier(i)) ++size_of_root[find(i)];
+    std::vector<char> root_used(n, 0);
+    for (const Cluster& c : fr.fp.clusters()) {
+      const std::uint32_t root = find(fr.fp.voxels(c)[0].index);
+      EXPECT_FALSE(root_used[root]) << "two clusters of one component";
+      root_used[root] = 1;
+      EXPECT_EQ(c.count, size_of_root[root]);
+      for (const FrontierVoxel& v : fr.fp.voxels(c)) {
+        EXPECT_EQ(find(v.index), root);
+        EXPECT_EQ(g.index(v.x, v.y, v.z), v.index);
+      }
+    }
+    EXPECT_EQ(marked_count(f.map), 0u);
+  }
 }

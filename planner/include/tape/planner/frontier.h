@@ -21,10 +21,12 @@
 // viewpoint within viewpoint_search_radius are kept aside (returned with has_viewpoint = false) and
 // searched again whenever the map changes within reach, never silently dropped.
 //
-// Time: O(frontier blocks * 8 + frontier voxels) to find what changed, O(voxels clustered afresh *
-// 9) to cluster them (the map keeps the frontier flags as per-block bit masks: extraction visits set
-// bits only, and clustering tests three x-neighbours with one mask row), plus O((radius / res)³) per
-// viewpoint searched. Memory: 36 bytes per frontier voxel of capacity, 164 bytes per candidate
+// Time: O(frontier blocks * 8 + frontier voxels) to find what changed; O(voxels clustered afresh)
+// word steps to cluster them (the map keeps the frontier flags as per-block bit masks of 8 × 8
+// voxels a word: extraction visits set bits only, and clustering floods whole words, each reaching
+// its 26 neighbour words with a few shifts and ANDs); O(voxels · depth) to split the large ones (one
+// pass per level of cuts, without branches); plus O((radius / res)³) per viewpoint searched.
+// Memory: 64 bytes per frontier voxel of capacity, 164 bytes per candidate
 // cluster of capacity (max_frontier_voxels / min_cluster_voxels), 40 kB of change marks.
 // The frontier set is global and persistent in the map, so clusters exist whether or not the drone
 // moves (FUEL's "no clusters when the drone is still").
@@ -173,6 +175,13 @@ class FrontierProcessor {
     std::int64_t sum[3];   // and the sum of its coordinates
   };
   rt::BoundedVector<Range> stack_;
+  struct Flood {
+    std::uint64_t mask;  // the bits that joined the component in this word
+    std::uint32_t word;  // index into the map's frontier / scratch bits
+    std::uint32_t voxel; // the first of those bits in order_
+  };
+  rt::BoundedVector<Flood> flood_;  // clustering's queue: at most one entry per pending voxel
+  FrontierVoxel* split_tmp_ = nullptr;  // max_frontier_voxels: splitting's partition buffer
   FrontierStats stats_{};
   // What the kept state refers to.
   bool valid_ = false;
