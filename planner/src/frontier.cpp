@@ -140,7 +140,7 @@ std::uint32_t tie_key(std::uint32_t i) {
 }  // namespace
 
 void FrontierProcessor::shape(PlannerMap& map, Candidate& k) {
-  // In voxel units with integer sums, and ties broken by index: the result depends on the
+  // In voxel units with integer sums, and ties broken by tie_key(): the result depends on the
   // cluster's voxels, not on the order clustering found them in.
   const GridGeometry& g = map.grid();
   Cluster& c = k.c;
@@ -258,7 +258,7 @@ struct RangeStats {
 };
 
 // Partitions [b, b + n) by coordinate A, the voxels below the mean (c · n < sum, exact) first, and
-// accumulates both halves' bounds and sums on the way; returns the size of the first half. Without
+// gives both halves' bounds and sums; returns the size of the first half. Without
 // branches (a cut at the mean is a coin toss per voxel for a branch predictor): each voxel is
 // written to the front or the back of `tmp`, which is then copied back. The halves' orders differ
 // from std::partition's, their sets do not.
@@ -539,12 +539,12 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
   const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(bnx) * 8, sz = sy * bny;
   auto xdil = [](std::uint64_t m) { return m | ((m << 1) & ~kCol0) | ((m >> 1) & ~kCol7); };
   auto ydil = [](std::uint64_t m) { return m | (m << 8) | (m >> 8); };
-  // Appends the voxels of `bits` in word `wi` (block bx, by, bz; layer lz) to order_ and queues
-  // them. Cannot overflow: the pending voxels are all in collected_, which fits in what the kept
-  // voxels leave of order_, and every entry holds at least one of them.
-  auto take = [&](std::ptrdiff_t wi, std::uint64_t bits, int bx, int by, int z) {
+  // join(): the voxels of `bits` in word `wi` (block bx, by; voxel layer z) leave the pending set
+  // and are appended to order_; take() also queues them. Neither can overflow: the pending voxels
+  // are all in collected_, which fits in what the kept voxels leave of order_, and every queue
+  // entry holds at least one of them.
+  auto join = [&](std::ptrdiff_t wi, std::uint64_t bits, int bx, int by, int z) {
     pend[wi] &= ~bits;
-    flood_.push_back({bits, static_cast<std::uint32_t>(wi), static_cast<std::uint32_t>(order_.size())});
     const int x0 = bx << 3, y0 = by << 3;
     while (bits) {
       const int t = __builtin_ctzll(bits);
@@ -553,6 +553,10 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
       order_.push_back({g.index(x, y, z), static_cast<std::int16_t>(x), static_cast<std::int16_t>(y),
                         static_cast<std::int16_t>(z)});
     }
+  };
+  auto take = [&](std::ptrdiff_t wi, std::uint64_t bits, int bx, int by, int z) {
+    flood_.push_back({bits, static_cast<std::uint32_t>(wi), static_cast<std::uint32_t>(order_.size())});
+    join(wi, bits, bx, by, z);
   };
   for (const FrontierVoxel& seed : collected_) {
     const std::size_t sw = word_at(seed.x, seed.y, seed.z);
@@ -568,8 +572,7 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
       for (std::uint64_t grown = m;;) {
         const std::uint64_t d = ydil(xdil(grown)) & pend[e.word];
         if (!d) break;
-        take(e.word, d, bx, by, (bz << 3) + lz);
-        flood_.pop_back();  // its bits spread with m
+        join(e.word, d, bx, by, (bz << 3) + lz);  // not queued: its bits spread with m
         m |= d;
         grown = d;
       }
