@@ -644,6 +644,29 @@ std::size_t TetherModel::pull_relax_back(const CollisionSpace& s, std::size_t i,
   return 0;
 }
 
+bool TetherModel::pull_release_span(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c) {
+  // Runs of 2…kMaxFoldSpan vertices round i (never home, never the drone), the shortest first.
+  const std::size_t last = size_ - 1;
+  for (std::size_t len = 2; len <= kMaxFoldSpan && len <= last; ++len) {
+    const std::size_t lo_min = i + 1 > len ? i + 1 - len : 1;
+    for (std::size_t lo = std::max<std::size_t>(lo_min, 1); lo <= i && lo + len - 1 <= last; ++lo) {
+      if (*budget <= 1) return false;
+      Vec3 run[kMaxFoldSpan];
+      for (std::size_t k = 0; k < len; ++k) run[k] = contacts_[lo + k].p;
+      if (!fold_run_holds_nothing(
+              vertex(lo - 1), run, static_cast<int>(len), vertex(lo + len), 0.5 * res_, kFoldSpanExtent * res_,
+              0.25 * res_, [&](const Vec3& q) { return s.point_free(q); },
+              [&](const Vec3& x, const Vec3& y, const Vec3& z) { return *budget > 0 && pull_tri(s, x, y, z, budget); }))
+        continue;
+      for (std::size_t k = 0; k < len; ++k) pull_drop(lo, c);
+      stats_.removals += len;
+      ++stats_.folds_released;
+      return true;
+    }
+  }
+  return false;
+}
+
 bool TetherModel::pull_slide(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c,
                              bool drop_blocked) {
   if (i < 1 || i >= size_) return false;
@@ -663,6 +686,7 @@ bool TetherModel::pull_slide(const CollisionSpace& s, std::size_t i, int* budget
     ++stats_.folds_released;
     return true;
   }
+  if (config_.pull_release_folds && !fold_untried && pull_release_span(s, i, budget, c)) return true;
   const Vec3 targets[3] = {closest_on_segment(contacts_[i].p, a, b), a, b};
   const std::uint32_t slid_before = c.slid;
   for (int k = 0; k < 3 && *budget > 0; ++k) {

@@ -166,9 +166,10 @@ TEST(TrueTether, BoundedWorkAndSettle) {
 // boundaries, then the same flight backwards: the taut string is then unique in its homotopy
 // class, the reversed flight's class is trivial, so the tether must come home straight. Contacts
 // end up on voxel edges, where rounding decides whether a ray along a face is free. (Among blocks
-// with free ends — a bar, a short pillar — 14 of the same 60 flights do not unwind, with or without
-// the push off the faces: a taut string in 3D is a local minimum that depends on its history, and
-// whether those 14 are that or errors of the true tether is not settled; see hil/README.md.)
+// with free ends — a short pillar, a bar, a shelf — some flights do not unwind: 43 of 200 without
+// the release of folds over runs of vertices, 28 of 200 with it. A taut string in 3D is a local
+// minimum that depends on its history, and whether those are that or errors of the true tether
+// is not settled; see hil/README.md.)
 TEST(TrueTether, EveryFlightFlownBackUnwindsCompletely) {
   const double res = 0.25;
   auto w = tape::test::box_world(Vec3(12, 12, 5), res, Vec3(1, 1, 1),
@@ -203,4 +204,30 @@ TEST(TrueTether, EveryFlightFlownBackUnwindsCompletely) {
   std::printf("%d of %d flights wrapped a block; %d did not unwind\n", wrapped, flights, failed);
   EXPECT_GT(wrapped, flights / 3) << "the flights must wrap blocks to test anything";
   EXPECT_EQ(failed, 0);
+}
+
+// A loop round a thin floor-to-ceiling pillar with both legs running back towards home is a
+// real wrap: the string turns back on two or more contacts close together, the fold over a run
+// of contacts (release_span) must not take it off (the fan from its probe over the run crosses
+// the pillar), and neither the drone flown back nor settle() may. Pillars of one and two voxels,
+// at three heights of the flight.
+TEST(TrueTether, ALoopRoundAThinPillarStays) {
+  const double res = 0.25;
+  for (const double width : {0.25, 0.5}) {
+    auto w = tape::test::box_world(Vec3(12, 10, 5), res, Vec3(2, 5, 2.5), {{Vec3(6, 5, -1), Vec3(6 + width, 5 + width, 6)}},
+                                   0.25);
+    ASSERT_TRUE(w);
+    for (const double z : {1.5, 2.5, 3.5}) {
+      const Vec3 home(2, 5.1, z);
+      TrueTether t(w->truth(), home);
+      const Vec3 route[] = {home, Vec3(8, 4.2, z), Vec3(8, 6.2, z), Vec3(3, 5.4, z)};
+      for (std::size_t i = 1; i < std::size(route); ++i) fly(t, route[i - 1], route[i], 0.07);
+      t.settle(4000);
+      // Round the pillar and back: at least the two legs out to the pillar's near face.
+      const double legs = (6.0 - home.x()) + (6.0 - route[3].x());
+      EXPECT_GT(t.length(), legs) << "width " << width << " z " << z << ": the loop came off the pillar";
+      EXPECT_GE(t.contact_count(), 2u) << "width " << width << " z " << z;
+      EXPECT_EQ(t.stats().span_folds, 0u) << "width " << width << " z " << z;
+    }
+  }
 }

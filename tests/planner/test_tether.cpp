@@ -193,6 +193,27 @@ TEST(Tether, WrapsTwoPillars) {
   expect_contacts(t.model, truth.contacts, kRes / 2);
 }
 
+// A loop round a thin pillar with both legs back towards home is a real wrap: the string turns
+// back on two or more contacts within a few voxels, and the fold over a run of contacts
+// (pull_release_span) must not take it off (the fan from its probe crosses the pillar).
+// Pillars of one and two voxels at three heights; without its fan check the run rule took the
+// loops round the one-voxel pillar off.
+TEST(Tether, ALoopRoundAThinPillarStays) {
+  for (const double width : {kRes, 2 * kRes}) {
+    BoxWorld w = hall(Vec3(0, 0, 0), Vec3(12, 10, 5));
+    w.add_box(Vec3(6, 5, 0), Vec3(6 + width, 5 + width, 5));
+    for (const double z : {1.5, 2.5, 3.5}) {
+      const Vec3 home(2, 5.04, z);
+      OwnedTether t({}, base());
+      t->reset(home);
+      fly(t.model, w, {Vec3(8, 4.2, z), Vec3(8, 6.2, z), Vec3(3, 5.3, z)});
+      const double legs = (6.0 - home.x()) + (6.0 - 3.0);
+      EXPECT_GT(t->length(), legs) << "width " << width << " z " << z << ": the loop came off the pillar";
+      EXPECT_GE(count(t.model), 3u) << "width " << width << " z " << z;
+    }
+  }
+}
+
 // (c) a slalom through a row of pillars: six corners.
 TEST(Tether, FollowsASlalom) {
   BoxWorld w = hall(Vec3(-6, -6, 0), Vec3(14, 6, 5));

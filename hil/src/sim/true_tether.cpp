@@ -40,6 +40,29 @@ void TrueTether::relax_back(std::size_t i, int* budget) {
   }
 }
 
+// A fold over a short run of vertices round i (geometry.h: span_fold_probe) that holds nothing
+// comes off whole; the shortest runs first. True if it did.
+bool TrueTether::release_span(std::size_t i, int* budget) {
+  const double res = space_.resolution();
+  const std::size_t last = p_.size() - 2;  // the last interior vertex
+  for (std::size_t len = 2; len <= kMaxFoldSpan && len <= last; ++len) {
+    const std::size_t lo_min = i + 1 > len ? i + 1 - len : 1;
+    for (std::size_t lo = std::max<std::size_t>(lo_min, 1); lo <= i && lo + len - 1 <= last; ++lo) {
+      if (*budget <= 1) return false;
+      if (!planner::fold_run_holds_nothing(
+              p_[lo - 1], p_.data() + lo, static_cast<int>(len), p_[lo + len], 0.5 * res, kFoldSpanExtent * res,
+              0.25 * res, [&](const Vec3& q) { return space_.point_free(q); },
+              [&](const Vec3& x, const Vec3& y, const Vec3& z) { return *budget > 0 && tri(x, y, z, budget); }))
+        continue;
+      p_.erase(p_.begin() + static_cast<long>(lo), p_.begin() + static_cast<long>(lo + len));
+      stats_.removed += len;
+      ++stats_.span_folds;
+      return true;
+    }
+  }
+  return false;
+}
+
 // Slides interior vertex i; true if it was removed.
 bool TrueTether::slide(std::size_t i, int* budget) {
   if (i < 1 || i + 1 >= p_.size()) return false;
@@ -54,6 +77,7 @@ bool TrueTether::slide(std::size_t i, int* budget) {
     ++stats_.removed;
     return true;
   }
+  if (release_span(i, budget)) return true;
   const Vec3 targets[3] = {planner::closest_on_segment(p_[i], a, b), a, b};
   for (int k = 0; k < 3; ++k) {
     const Vec3& t = targets[k];

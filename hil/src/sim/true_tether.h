@@ -16,7 +16,11 @@
 //      a pocket entered and left);
 //   3. a vertex left on a face's plane, or a rounding error beside it, steps 1/250 voxel away,
 //      checked as any move: otherwise rounding decides its triangles' rays along that face;
-//   4. a vertex whose chord triangle became free is removed.
+//   4. a vertex whose chord triangle became free is removed;
+//   5. a fold over one vertex that holds nothing comes off (geometry.h: fold_probe), and so does
+//      a fold over a run of up to kMaxFoldSpan vertices whose loop bounds a free disk (geometry.h:
+//      fold_run_holds_nothing): the string round a rock's edge that each vertex turns by less
+//      than 150° and the run by more, with both legs back the same way.
 // The interior vertices are the contact points. Work per step is bounded by max_checks triangle
 // checks (each O(area / resolution²) with the truth's fan test); what is left over waits for the
 // next step, or settle().
@@ -43,6 +47,7 @@ struct TrueTetherStats {
   std::uint64_t removed = 0;       // vertices relaxed away
   std::uint64_t slides = 0;        // accepted vertex moves
   std::uint64_t pushes = 0;        // vertices stepped off a face (see slide())
+  std::uint64_t span_folds = 0;    // folds over a run of vertices released (release_span())
   std::uint64_t out_of_budget = 0; // steps that used their whole budget
 };
 
@@ -69,6 +74,11 @@ class TrueTether {
 
  private:
   static constexpr double kPushOff = 0.004;  // voxels (1 mm at 0.25 m)
+  // A fold over up to this many vertices, all within kFoldSpanExtent voxels of their centroid,
+  // is released as one (geometry.h: span_fold_probe).
+  static constexpr std::size_t kMaxFoldSpan = 6;
+  static constexpr double kFoldSpanExtent = 3.0;
+  bool release_span(std::size_t i, int* budget);
   bool tri(const Vec3& a, const Vec3& b, const Vec3& c, int* budget);
   void relax_back(std::size_t from, int* budget);
   bool slide(std::size_t i, int* budget);

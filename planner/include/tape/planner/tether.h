@@ -11,8 +11,9 @@
 // triangles stay free (bisection to pull_precision, at most pull_bisections halvings; the smallest
 // move is checked first, so a vertex resting on its corner costs one check; a vertex whose whole
 // slide moved nothing rests, not slid again until it, a neighbour or the space's revision()
-// changes). A fold that holds nothing comes off
-// (geometry.h: fold_probe). Every change sweeps only free area, so the homotopy of the flown path
+// changes). A fold that holds nothing comes off (geometry.h: fold_probe), and so does a fold
+// spread over a run of up to kMaxFoldSpan vertices when its loop bounds a free disk (geometry.h:
+// fold_run_holds_nothing). Every change sweeps only free area, so the homotopy of the flown path
 // is kept; vertices stay in free space, so the string always comes off a corner it no longer
 // bends on. Intermediate relaxation is what the slides do continuously. Work: at most
 // pull_checks_per_step triangle checks per sub-step (what is left waits: counted in
@@ -278,6 +279,12 @@ class TetherModel {
   // Drops vertices from i back while their triangle is free; returns the one found blocked (0:
   // none, or out of budget).
   std::size_t pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
+  // A fold over a run of up to kMaxFoldSpan vertices round i, all within kFoldSpanExtent voxels
+  // of their centroid, that holds nothing (geometry.h: span_fold_probe) comes off whole. O(1):
+  // at most 20 runs, up to 8 triangle checks each, only for runs that fold.
+  static constexpr std::size_t kMaxFoldSpan = 6;
+  static constexpr double kFoldSpanExtent = 3.0;
+  bool pull_release_span(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
   // Slides vertex i; true if it was dropped. drop_blocked: its drop triangle was just found
   // blocked (not checked again if the slide moves nothing).
   bool pull_slide(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c,
