@@ -167,7 +167,7 @@ TEST(TrueTether, BoundedWorkAndSettle) {
 // class, the reversed flight's class is trivial, so the tether must come home straight. Contacts
 // end up on voxel edges, where rounding decides whether a ray along a face is free. (Among blocks
 // with free ends — a short pillar, a bar, a shelf — some flights do not unwind: 43 of 200 without
-// the release of folds over runs of vertices, 28 of 200 with it. A taut string in 3D is a local
+// the release of folds over runs of vertices, 26 of 200 with it. A taut string in 3D is a local
 // minimum that depends on its history, and whether those are that or errors of the true tether
 // is not settled; see hil/README.md.)
 TEST(TrueTether, EveryFlightFlownBackUnwindsCompletely) {

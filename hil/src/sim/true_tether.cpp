@@ -40,8 +40,8 @@ void TrueTether::relax_back(std::size_t i, int* budget) {
   }
 }
 
-// A fold over a short run of vertices round i (geometry.h: span_fold_probe) that holds nothing
-// comes off whole; the shortest runs first. True if it did.
+// A fold over a short run of vertices round i whose loop bounds a free disk (geometry.h:
+// fold_run_holds_nothing) comes off whole; the shortest runs first. True if it did.
 bool TrueTether::release_span(std::size_t i, int* budget) {
   const double res = space_.resolution();
   const std::size_t last = p_.size() - 2;  // the last interior vertex

@@ -75,9 +75,9 @@ class TrueTether {
  private:
   static constexpr double kPushOff = 0.004;  // voxels (1 mm at 0.25 m)
   // A fold over up to this many vertices, all within kFoldSpanExtent voxels of their centroid,
-  // is released as one (geometry.h: span_fold_probe).
+  // is released as one when its loop bounds a free disk (geometry.h: fold_run_holds_nothing).
   static constexpr std::size_t kMaxFoldSpan = 6;
-  static constexpr double kFoldSpanExtent = 3.0;
+  static constexpr double kFoldSpanExtent = 4.0;
   bool release_span(std::size_t i, int* budget);
   bool tri(const Vec3& a, const Vec3& b, const Vec3& c, int* budget);
   void relax_back(std::size_t from, int* budget);

@@ -55,21 +55,19 @@ inline bool fold_probe(const Vec3& a, const Vec3& p, const Vec3& b, double reach
 // A fold spread over a short run of vertices: the string comes round a corner on `n` vertices
 // run[0..n) that each turn by less than 150° and together by more (measured: stope-incline seeds
 // 15 and 39 of the study, three contacts within 0.35 m round the tunnel mouth's upper edge, both
-// legs back down the tunnel). The run is taken as one vertex at its centroid c, if every vertex is
-// within `max_extent` of c, and must make a fold there (fold_probe(a, c, b)). The string
-// a → run → b may then become the chord a → b if the loop a → run → b → a bounds a free disk: a
-// fan from a free apex X over the loop, each run vertex moved `inset` towards X so that a contact
-// resting on its obstacle does not block its own triangles (what is not checked are slivers of
-// that width along the run). An obstacle that the loop goes round (a thin pillar inside the run)
-// pierces every such disk, whatever X, so the choice of X decides only how often a fold that holds
-// nothing is found: X is tried at fold_probe's probe (the reach lengthened by the extent, beyond
-// the run), then at the same distance from c along the 18 face and edge directions of the voxel
-// grid that lie in the fold's half-space (a string over a rock's edge comes off round the edge,
-// not along its legs). Work: at most 19 apexes × (n + 2) triangle checks (`tri`, which may refuse
-// when out of budget: false), O(n) else, nothing when a, run, b make no fold.
-// Not found by this test: a string hooked round a block's corner vertex with its run on three
-// faces (hall-cluttered seed 39, the truth: 88.6 m at home) — every cone from one apex over the
-// run crosses the corner, and the leg's triangle is blocked where the leg lies along a face.
+// legs back down the tunnel; hall-cluttered seed 39, three contacts on the three edges of a
+// shelf's corner). The run is taken as one vertex at its centroid c, if every vertex is within
+// `max_extent` of c, and must make a fold there (fold_probe(a, c, b)). The string a → run → b may
+// then become the chord a → b if the loop a → run → b → a bounds a free disk: a fan from a free
+// apex X over the loop, each run vertex moved `inset` towards X so that a contact resting on its
+// obstacle does not block its own triangles (what is not checked are slivers of that width along
+// the run). An obstacle that the loop goes round (a thin pillar inside the run) pierces every such
+// disk, whatever X, so the choice of X decides only how often a fold that holds nothing is found:
+// X is tried at fold_probe's probe (the reach lengthened by the extent, beyond the run), then at
+// the same distance from c along the 26 directions of the voxel grid (a string round a rock's
+// edge or corner comes off round it, on the far side from its legs). Work: at most 27 apexes ×
+// (n + 2) triangle checks (`tri`, which may refuse when out of budget: false), O(n) else, nothing
+// when a, run, b make no fold.
 template <typename PointFree, typename TriFree>
 bool fold_run_holds_nothing(const Vec3& a, const Vec3* run, int n, const Vec3& b, double reach, double max_extent,
                             double inset, PointFree&& point_free, TriFree&& tri) {
@@ -83,7 +81,6 @@ bool fold_run_holds_nothing(const Vec3& a, const Vec3* run, int n, const Vec3& b
   if (extent > max_extent || !fold_probe(a, c, b, reach + extent, &q)) return false;
   const double r = (q - c).norm();
   if (r <= 0.0) return false;
-  const Vec3 w = (q - c) / r;
   auto disk_free = [&](const Vec3& x) {
     if (!point_free(x) || !tri(a, x, b)) return false;
     auto in = [&](const Vec3& p) -> Vec3 {
@@ -104,10 +101,8 @@ bool fold_run_holds_nothing(const Vec3& a, const Vec3* run, int n, const Vec3& b
     for (int dy = -1; dy <= 1; ++dy)
       for (int dz = -1; dz <= 1; ++dz) {
         const int nz = (dx != 0) + (dy != 0) + (dz != 0);
-        if (nz == 0 || nz == 3) continue;
-        const Vec3 u = Vec3(dx, dy, dz) / std::sqrt(static_cast<double>(nz));
-        if (u.dot(w) <= 0.0) continue;
-        if (disk_free(c + r * u)) return true;
+        if (nz == 0) continue;
+        if (disk_free(c + (r / std::sqrt(static_cast<double>(nz))) * Vec3(dx, dy, dz))) return true;
       }
   return false;
 }

@@ -280,10 +280,11 @@ class TetherModel {
   // none, or out of budget).
   std::size_t pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
   // A fold over a run of up to kMaxFoldSpan vertices round i, all within kFoldSpanExtent voxels
-  // of their centroid, that holds nothing (geometry.h: span_fold_probe) comes off whole. O(1):
-  // at most 20 runs, up to 8 triangle checks each, only for runs that fold.
+  // of their centroid, whose loop bounds a free disk (geometry.h: fold_run_holds_nothing) comes
+  // off whole. At most 20 runs, O(run) each; triangle checks only for runs that fold, within the
+  // sub-step's budget.
   static constexpr std::size_t kMaxFoldSpan = 6;
-  static constexpr double kFoldSpanExtent = 3.0;
+  static constexpr double kFoldSpanExtent = 4.0;
   bool pull_release_span(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
   // Slides vertex i; true if it was dropped. drop_blocked: its drop triangle was just found
   // blocked (not checked again if the slide moves nothing).
