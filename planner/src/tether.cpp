@@ -645,26 +645,17 @@ std::size_t TetherModel::pull_relax_back(const CollisionSpace& s, std::size_t i,
 }
 
 bool TetherModel::pull_release_span(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c) {
-  // Runs of 2…kMaxFoldSpan vertices round i (never home, never the drone), the shortest first.
-  const std::size_t last = size_ - 1;
-  for (std::size_t len = 2; len <= kMaxFoldSpan && len <= last; ++len) {
-    const std::size_t lo_min = i + 1 > len ? i + 1 - len : 1;
-    for (std::size_t lo = std::max<std::size_t>(lo_min, 1); lo <= i && lo + len - 1 <= last; ++lo) {
-      if (*budget <= 1) return false;
-      Vec3 run[kMaxFoldSpan];
-      for (std::size_t k = 0; k < len; ++k) run[k] = contacts_[lo + k].p;
-      if (!fold_run_holds_nothing(
-              vertex(lo - 1), run, static_cast<int>(len), vertex(lo + len), 0.5 * res_, kFoldSpanExtent * res_,
-              0.25 * res_, [&](const Vec3& q) { return s.point_free(q); },
-              [&](const Vec3& x, const Vec3& y, const Vec3& z) { return *budget > 0 && pull_tri(s, x, y, z, budget); }))
-        continue;
-      for (std::size_t k = 0; k < len; ++k) pull_drop(lo, c);
-      stats_.removals += len;
-      ++stats_.folds_released;
-      return true;
-    }
-  }
-  return false;
+  // Runs among contacts 1 … size_ − 1 (never home, never the drone).
+  std::size_t lo = 0;
+  const std::size_t len = find_fold_run(
+      i, size_ - 1, res_, [&](std::size_t k) -> const Vec3& { return vertex(k); }, [&] { return *budget <= 1; },
+      [&](const Vec3& q) { return s.point_free(q); },
+      [&](const Vec3& x, const Vec3& y, const Vec3& z) { return *budget > 0 && pull_tri(s, x, y, z, budget); }, &lo);
+  if (len == 0) return false;
+  for (std::size_t k = 0; k < len; ++k) pull_drop(lo, c);
+  stats_.removals += len;
+  ++stats_.folds_released;
+  return true;
 }
 
 bool TetherModel::pull_slide(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c,

@@ -43,24 +43,16 @@ void TrueTether::relax_back(std::size_t i, int* budget) {
 // A fold over a short run of vertices round i whose loop bounds a free disk (geometry.h:
 // fold_run_holds_nothing) comes off whole; the shortest runs first. True if it did.
 bool TrueTether::release_span(std::size_t i, int* budget) {
-  const double res = space_.resolution();
-  const std::size_t last = p_.size() - 2;  // the last interior vertex
-  for (std::size_t len = 2; len <= kMaxFoldSpan && len <= last; ++len) {
-    const std::size_t lo_min = i + 1 > len ? i + 1 - len : 1;
-    for (std::size_t lo = std::max<std::size_t>(lo_min, 1); lo <= i && lo + len - 1 <= last; ++lo) {
-      if (*budget <= 1) return false;
-      if (!planner::fold_run_holds_nothing(
-              p_[lo - 1], p_.data() + lo, static_cast<int>(len), p_[lo + len], 0.5 * res, kFoldSpanExtent * res,
-              0.25 * res, [&](const Vec3& q) { return space_.point_free(q); },
-              [&](const Vec3& x, const Vec3& y, const Vec3& z) { return *budget > 0 && tri(x, y, z, budget); }))
-        continue;
-      p_.erase(p_.begin() + static_cast<long>(lo), p_.begin() + static_cast<long>(lo + len));
-      stats_.removed += len;
-      ++stats_.span_folds;
-      return true;
-    }
-  }
-  return false;
+  std::size_t lo = 0;
+  const std::size_t len = planner::find_fold_run(
+      i, p_.size() - 2, space_.resolution(), [&](std::size_t k) -> const Vec3& { return p_[k]; },
+      [&] { return *budget <= 1; }, [&](const Vec3& q) { return space_.point_free(q); },
+      [&](const Vec3& x, const Vec3& y, const Vec3& z) { return *budget > 0 && tri(x, y, z, budget); }, &lo);
+  if (len == 0) return false;
+  p_.erase(p_.begin() + static_cast<long>(lo), p_.begin() + static_cast<long>(lo + len));
+  stats_.removed += len;
+  ++stats_.span_folds;
+  return true;
 }
 
 // Slides interior vertex i; true if it was removed.

@@ -18,7 +18,7 @@
 //      checked as any move: otherwise rounding decides its triangles' rays along that face;
 //   4. a vertex whose chord triangle became free is removed;
 //   5. a fold over one vertex that holds nothing comes off (geometry.h: fold_probe), and so does
-//      a fold over a run of up to kMaxFoldSpan vertices whose loop bounds a free disk (geometry.h:
+//      a fold over a run of up to planner::kFoldRunMax vertices whose loop bounds a free disk (geometry.h:
 //      fold_run_holds_nothing): the string round a rock's edge that each vertex turns by less
 //      than 150° and the run by more, with both legs back the same way.
 // The interior vertices are the contact points. Work per step is bounded by max_checks triangle
@@ -74,11 +74,7 @@ class TrueTether {
 
  private:
   static constexpr double kPushOff = 0.004;  // voxels (1 mm at 0.25 m)
-  // A fold over up to this many vertices, all within kFoldSpanExtent voxels of their centroid,
-  // is released as one when its loop bounds a free disk (geometry.h: fold_run_holds_nothing).
-  static constexpr std::size_t kMaxFoldSpan = 6;
-  static constexpr double kFoldSpanExtent = 4.0;
-  bool release_span(std::size_t i, int* budget);
+  bool release_span(std::size_t i, int* budget);  // geometry.h: find_fold_run
   bool tri(const Vec3& a, const Vec3& b, const Vec3& c, int* budget);
   void relax_back(std::size_t from, int* budget);
   bool slide(std::size_t i, int* budget);

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cstddef>
 #include <cmath>
 
 namespace tape::planner {
@@ -105,6 +106,36 @@ bool fold_run_holds_nothing(const Vec3& a, const Vec3* run, int n, const Vec3& b
         if (disk_free(c + (r / std::sqrt(static_cast<double>(nz))) * Vec3(dx, dy, dz))) return true;
       }
   return false;
+}
+
+// The run rule's size, one for the planner's model and the simulator's truth (measured as a
+// pair, hil/README.md): runs of up to kFoldRunMax vertices within kFoldRunExtent voxels of their
+// centroid. Probe reach ½ voxel (as the one-vertex rule), inset ¼ voxel.
+constexpr std::size_t kFoldRunMax = 6;
+constexpr double kFoldRunExtent = 4.0;
+
+// Tries the runs of 2…kFoldRunMax consecutive vertices lo … lo + len − 1 that contain vertex i,
+// within the interior vertices [1, last], shortest first; vertex(k) gives vertex k, 0 … last + 1
+// (home … the drone). Returns the length of the first whose fold comes off
+// (fold_run_holds_nothing at resolution res) and sets *lo; 0 if none does, or as soon as spent()
+// says the caller's check budget is gone. At most 20 runs, O(len) each besides `tri`.
+template <typename VertexAt, typename Spent, typename PointFree, typename TriFree>
+std::size_t find_fold_run(std::size_t i, std::size_t last, double res, VertexAt&& vertex, Spent&& spent,
+                          PointFree&& point_free, TriFree&& tri, std::size_t* lo) {
+  for (std::size_t len = 2; len <= kFoldRunMax && len <= last; ++len) {
+    const std::size_t lo_min = i + 1 > len ? i + 1 - len : 1;
+    for (std::size_t l = std::max<std::size_t>(lo_min, 1); l <= i && l + len - 1 <= last; ++l) {
+      if (spent()) return 0;
+      Vec3 run[kFoldRunMax];
+      for (std::size_t k = 0; k < len; ++k) run[k] = vertex(l + k);
+      if (fold_run_holds_nothing(vertex(l - 1), run, static_cast<int>(len), vertex(l + len), 0.5 * res,
+                                 kFoldRunExtent * res, 0.25 * res, point_free, tri)) {
+        *lo = l;
+        return len;
+      }
+    }
+  }
+  return 0;
 }
 
 }  // namespace tape::planner

@@ -12,7 +12,7 @@
 // move is checked first, so a vertex resting on its corner costs one check; a vertex whose whole
 // slide moved nothing rests, not slid again until it, a neighbour or the space's revision()
 // changes). A fold that holds nothing comes off (geometry.h: fold_probe), and so does a fold
-// spread over a run of up to kMaxFoldSpan vertices when its loop bounds a free disk (geometry.h:
+// spread over a run of up to kFoldRunMax vertices when its loop bounds a free disk (geometry.h:
 // fold_run_holds_nothing). Every change sweeps only free area, so the homotopy of the flown path
 // is kept; vertices stay in free space, so the string always comes off a corner it no longer
 // bends on. Intermediate relaxation is what the slides do continuously. Work: at most
@@ -279,12 +279,9 @@ class TetherModel {
   // Drops vertices from i back while their triangle is free; returns the one found blocked (0:
   // none, or out of budget).
   std::size_t pull_relax_back(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
-  // A fold over a run of up to kMaxFoldSpan vertices round i, all within kFoldSpanExtent voxels
-  // of their centroid, whose loop bounds a free disk (geometry.h: fold_run_holds_nothing) comes
-  // off whole. At most 20 runs, O(run) each; triangle checks only for runs that fold, within the
-  // sub-step's budget.
-  static constexpr std::size_t kMaxFoldSpan = 6;
-  static constexpr double kFoldSpanExtent = 4.0;
+  // A fold over a run of vertices round i whose loop bounds a free disk comes off whole
+  // (geometry.h: find_fold_run). At most 20 runs, O(run) each; triangle checks only for runs
+  // that fold, within the sub-step's budget.
   bool pull_release_span(const CollisionSpace& s, std::size_t i, int* budget, StepCounts& c);
   // Slides vertex i; true if it was dropped. drop_blocked: its drop triangle was just found
   // blocked (not checked again if the slide moves nothing).
