@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <sstream>
+#include <string>
 
 #include "tape/hil/can_rig.h"
 
@@ -55,6 +56,9 @@ void add_mission_options(CLI::App* s, MissionOptions& o) {
   s->add_option("--lidar-res", m.lidar.h_res_deg, "LiDAR angular resolution, degrees")->capture_default_str();
   s->add_option("--scan-period", m.scan_period, "seconds between map updates")->capture_default_str();
   s->add_option("--max-time", m.max_time, "mission time limit, s")->capture_default_str();
+  s->add_option("--sorties", m.sorties,
+                "flights out from home at most: another when goals were beyond the wound tether but not from home")
+      ->capture_default_str();
   s->add_flag("--can", m.can, "fly with the spool and ESCs as DroneCAN emulators on the simulated bus");
   s->add_option("--can-faults", m.can_faults, "CAN faults, e.g. loss=0.3,busoff_at=20,busoff_for=2 (implies --can)");
 }
@@ -82,7 +86,8 @@ std::vector<std::string> mission_arguments(const MissionConfig& c) {
   a.insert(a.end(), {"--k", full(c.k1) + "," + full(c.k2) + "," + full(c.k3) + "," + full(c.k4)});
   a.insert(a.end(), {"--l-max", full(c.l_max), "--speed", full(c.speed), "--resolution", full(c.resolution),
                      "--robot-radius", full(c.robot_radius), "--range", full(c.lidar.range), "--lidar-res",
-                     full(c.lidar.h_res_deg), "--scan-period", full(c.scan_period), "--max-time", full(c.max_time)});
+                     full(c.lidar.h_res_deg), "--scan-period", full(c.scan_period), "--max-time", full(c.max_time),
+                     "--sorties", std::to_string(c.sorties)});
   if (c.can) a.emplace_back("--can");
   if (!c.can_faults.empty()) a.insert(a.end(), {"--can-faults", c.can_faults});
   return a;

@@ -1,5 +1,6 @@
 #include "tape/planner/explorer.h"
 
+#include <algorithm>
 #include <cstring>
 
 namespace tape::planner {
@@ -112,6 +113,8 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   map_changed_ = false;
   plan_age_ = 0;
   reached_ = false;
+  beyond_this_sortie_ = 0;
+  sortie_crumb_ = 1;
   out_ = PlannerOutput{};
   diag_ = ExplorerDiagnostics{};
 }
@@ -159,7 +162,7 @@ void Explorer::follow_way_home(const Vec3& prev, const Vec3& pos) {
   const auto crumbs = global_.roadmap().nodes();
   if (!rth_tracking_) {  // the way home begins here: the chain so far (homotopic to the flight)
     rth_tracking_ = true;
-    rth_k_ = crumbs.size() - 1;
+    rth_k_ = crumbs.size() - 1 >= sortie_crumb_ ? crumbs.size() - 1 : 0;
     rth_vias_.clear();
     return;
   }
@@ -187,19 +190,26 @@ void Explorer::follow_way_home(const Vec3& prev, const Vec3& pos) {
     const Vec3& t0 = top();
     const bool via = !rth_vias_.empty();
     if (!via && rth_k_ == 0) break;
-    const Vec3& t1 = via ? (rth_vias_.size() > 1 ? rth_vias_[rth_vias_.size() - 2] : crumbs[rth_k_]) : crumbs[rth_k_ - 1];
+    const Vec3& t1 =
+        via ? (rth_vias_.size() > 1 ? rth_vias_[rth_vias_.size() - 2] : crumbs[rth_k_]) : crumbs[crumb_before(rth_k_)];
     if ((t1 - pos).norm() > LocalPlanner::kFanReach || !space.triangle_free(pos, t0, t1)) break;
     if (via) rth_vias_.pop_back();
-    else --rth_k_;
+    else rth_k_ = crumb_before(rth_k_);
   }
 }
 
 std::span<const Vec3> Explorer::way_home() {
   const auto crumbs = global_.roadmap().nodes();
-  if (!rth_tracking_ || rth_given_up_) return crumbs;
+  const bool whole = !rth_tracking_ || rth_given_up_;
+  if (whole && sortie_crumb_ <= 1) return crumbs;
   way_home_.clear();
-  for (std::size_t i = 0; i <= rth_k_ && i < crumbs.size(); ++i) way_home_.push_back(crumbs[i]);
-  for (const Vec3& v : rth_vias_) way_home_.push_back(v);
+  if (crumbs.empty()) return way_home_.span();
+  way_home_.push_back(crumbs[0]);
+  const std::size_t last = whole ? crumbs.size() - 1 : rth_k_;
+  for (std::size_t i = std::max<std::size_t>(sortie_crumb_, 1); i <= last && i < crumbs.size(); ++i)
+    way_home_.push_back(crumbs[i]);
+  if (!whole)
+    for (const Vec3& v : rth_vias_) way_home_.push_back(v);
   return way_home_.span();
 }
 
@@ -277,6 +287,20 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
     state_ = MissionState::kDone;
     path_.clear();
     path_next_ = 0;
+    if ((reason_ == ReturnReason::kExplored || reason_ == ReturnReason::kTether) && beyond_this_sortie_ > 0 &&
+        tether_.length() <= local_.config().rth_recover_length &&
+        diag_.sorties < static_cast<std::uint64_t>(std::max(config_.max_sorties, 1))) {
+      // Out again with the tether home: what was beyond its reach wound round the clutter may not be.
+      ++diag_.sorties;
+      beyond_this_sortie_ = 0;
+      sortie_crumb_ = global_.roadmap().nodes().size();
+      global_.forget_asides();
+      state_ = MissionState::kExplore;
+      reason_ = ReturnReason::kNone;
+      have_goal_ = false;
+      reached_ = false;
+      need_plan_ = true;
+    }
   }
   if (state_ == MissionState::kExplore && local_.config().options && tether_.length() > config_.l_max) {
     // Objective (2) broken all the same (the map changed under a plan): no goal is within reach.
@@ -334,7 +358,10 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
       } else {
         // Set the goal aside; the global cycle picks another one.
         ++diag_.goals_set_aside;
-        if (lp.beyond_tether) ++diag_.goals_beyond_tether;
+        if (lp.beyond_tether) {
+          ++diag_.goals_beyond_tether;
+          if (lp.from_home_length <= config_.l_max) ++beyond_this_sortie_;  // a new sortie could reach it
+        }
         global_.set_aside(goal_, config_.aside_cycles);
         have_goal_ = false;
         path_.clear();

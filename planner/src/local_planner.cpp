@@ -59,6 +59,7 @@ bool LocalPlanner::rope_query(const PlannerMap& map, const Vec3& a, const Vec3& 
   rt::Rng rng(seed, stream);
   const RrtResult r = rrt_.plan_path(map.xi(), a, b, rng, out, config_.rrt);
   if (!r.ok()) ++result_.rrt_failures;
+  if (r.ok() && r.grid) ++result_.rrt_grid_paths;
   return r.ok();
 }
 
@@ -187,6 +188,7 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
       tau2_.push_back(home);
     } else {
       tau2_ok = rope_query(map, home, goal, seed, stream(PathOption::kHG) + 1, tau2_);
+      if (tau2_ok) result_.from_home_length = path_length(tau2_.span());
     }
     // Lines 5-8: T_HG and T^t_HG through home.
     if (!rth && tau2_ok) {

@@ -33,6 +33,7 @@ void RrtRope::plan(rt::MemoryPlan& plan, const RrtLimits& l) {
   plan.add<Vec3>("rrt.path_a", l.max_path_points);
   plan.add<Vec3>("rrt.path_b", l.max_path_points);
   plan.add<Vec3>("rrt.path_c", l.max_path_points);
+  if (l.grid_visited > 0) GridSearch::plan(plan, GridSearchLimits{l.grid_visited});
 }
 
 bool RrtRope::init(rt::Carver& carver, const RrtLimits& l) {
@@ -46,6 +47,10 @@ bool RrtRope::init(rt::Carver& carver, const RrtLimits& l) {
   path_c_ = carver.take<Vec3>("rrt.path_c", l.max_path_points);
   if (!nodes_ || !idx || !grid || !path_a_ || !path_b_ || !path_c_ || l.max_nodes < 2 ||
       l.grid_cells < 1 || l.max_path_points < 2) {
+    nodes_ = nullptr;
+    return false;
+  }
+  if (l.grid_visited > 0 && !grid_search_.init(carver, GridSearchLimits{l.grid_visited})) {
     nodes_ = nullptr;
     return false;
   }
@@ -169,6 +174,22 @@ std::int32_t RrtRope::nearest(int tree, const Vec3& q, bool brute) const {
   return best;
 }
 
+bool RrtRope::finish(const CollisionSpace& xi_e, Path& raw, Path& out, const RrtConfig& cfg, RrtResult& res) {
+  res.raw_length = path_length(raw.span());
+  // Only the final path has to fit the caller's output.
+  Path shortened;
+  shortened.init(path_c_, limits_.max_path_points);
+  if (cfg.shortcut) {
+    Path scratch;
+    scratch.init(path_b_, limits_.max_path_points);
+    res.rope = rope_shortcut(xi_e, raw.span(), shortened, scratch, cfg.rope);
+    if (!res.rope.ok) return false;
+  } else {
+    shortened.assign(raw.span());
+  }
+  return out.assign(shortened.span());
+}
+
 bool RrtRope::build_path(int tree_a, std::int32_t na, std::int32_t nb, Path& raw) const {
   // na (tree_a) and nb (the other tree) are at the same point. Chain from the start root.
   const std::int32_t from_start = tree_a == 0 ? na : nb;
@@ -278,24 +299,7 @@ RrtResult RrtRope::plan_path(const CollisionSpace& xi_e, const Vec3& start, cons
       ++res.iterations;
       Path raw;
       raw.init(path_a_, limits_.max_path_points);
-      if (!build_path(a, added, nb, raw)) {
-        res.status = RrtStatus::kPathOverflow;
-        break;
-      }
-      res.raw_length = path_length(raw.span());
-      // Only the final path has to fit the caller's output.
-      Path shortened;
-      shortened.init(path_c_, limits_.max_path_points);
-      if (cfg.shortcut) {
-        Path scratch;
-        scratch.init(path_b_, limits_.max_path_points);
-        res.rope = rope_shortcut(xi_e, raw.span(), shortened, scratch, cfg.rope);
-        if (!res.rope.ok) res.status = RrtStatus::kPathOverflow;
-      } else {
-        shortened.assign(raw.span());
-      }
-      if (res.status == RrtStatus::kOk && !out.assign(shortened.span()))
-        res.status = RrtStatus::kPathOverflow;
+      if (!build_path(a, added, nb, raw) || !finish(xi_e, raw, out, cfg, res)) res.status = RrtStatus::kPathOverflow;
       break;
     }
   }
@@ -304,6 +308,14 @@ RrtResult RrtRope::plan_path(const CollisionSpace& xi_e, const Vec3& start, cons
     res.status = RrtStatus::kIterationLimit;
   res.nodes = node_count_;
   res.nn_brute = nn_brute_ - brute_before;
+  if ((res.status == RrtStatus::kIterationLimit || res.status == RrtStatus::kNodeLimit) && cfg.grid_fallback &&
+      grid_search_.initialised()) {
+    res.grid = true;
+    Path raw;
+    raw.init(path_a_, limits_.max_path_points);
+    res.grid_result = grid_search_.find(xi_e, start, goal, raw);
+    if (res.grid_result.ok()) res.status = finish(xi_e, raw, out, cfg, res) ? RrtStatus::kOk : RrtStatus::kPathOverflow;
+  }
   if (res.status != RrtStatus::kOk) {
     out.clear();
     out.push_back(start);

@@ -35,7 +35,7 @@ TEST(LinkProtocol, PoseGoldenBytes) {
   p.changes_total = 300;
   const std::size_t n = lk::encode(p, 0x11223344, buf, sizeof buf);
   ASSERT_EQ(n, 64u);
-  const std::uint8_t head[16] = {'T', 'A', 'P', 'E', 1, 3, 0, 0, 0x44, 0x33, 0x22, 0x11, 48, 0, 0, 0};
+  const std::uint8_t head[16] = {'T', 'A', 'P', 'E', 2, 3, 0, 0, 0x44, 0x33, 0x22, 0x11, 48, 0, 0, 0};
   EXPECT_EQ(std::memcmp(buf, head, 16), 0);
   const std::uint8_t body[48] = {8, 7, 6, 5, 4, 3, 2, 1,                    // time
                                  0, 0, 0, 0, 0, 0, 0xF0, 0x3F,              // x
@@ -68,7 +68,9 @@ TEST(LinkProtocol, HeaderChecks) {
   c[0] = 'X';
   EXPECT_EQ(header_of(c, n, &h), lk::DecodeError::kBadMagic);
   std::memcpy(c, buf, n);
-  c[4] = 2;
+  c[4] = 1;  // version 1's Output was 8 bytes shorter
+  EXPECT_EQ(header_of(c, n, &h), lk::DecodeError::kBadVersion);
+  c[4] = 3;
   EXPECT_EQ(header_of(c, n, &h), lk::DecodeError::kBadVersion);
   std::memcpy(c, buf, n);
   c[5] = 0;
@@ -171,6 +173,7 @@ TEST(LinkProtocol, OutputRoundTripAndBounds) {
   o.tether_length = 12.25;
   o.diag.option_chosen[4] = 77;
   o.diag.contacts_max = 3;
+  o.diag.sorties = 2;
   o.setpoint_count = lk::kMaxSetpoints;
   for (std::size_t i = 0; i < lk::kMaxSetpoints; ++i) o.setpoints[i][0] = 0.1 * static_cast<double>(i);
   const std::size_t n = lk::encode(o, 3, buf, sizeof buf);
@@ -183,6 +186,8 @@ TEST(LinkProtocol, OutputRoundTripAndBounds) {
   EXPECT_TRUE(q.replanned);
   EXPECT_FALSE(q.have_goal);
   EXPECT_EQ(q.diag.option_chosen[4], 77u);
+  EXPECT_EQ(q.diag.sorties, 2u);
+  EXPECT_EQ(q.diag.contacts_max, 3u);
   EXPECT_EQ(q.setpoints[255][0], o.setpoints[255][0]);  // bit for bit
   o.changes_consumed = 101;  // more taken than received: impossible
   const std::size_t n2 = lk::encode(o, 3, buf, sizeof buf);

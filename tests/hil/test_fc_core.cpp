@@ -392,20 +392,20 @@ TEST(FcCore, HelloChecks) {
     return a;
   };
   lk::MissionDigest d = mission_digest(room_config(LinkMode::kLockstep));
-  lk::HelloAck a = hello(lk::kModeCheckMission, d, 1, 1, r.link->vehicle);
+  lk::HelloAck a = hello(lk::kModeCheckMission, d, lk::kVersion, lk::kVersion, r.link->vehicle);
   EXPECT_EQ(a.status, lk::HelloStatus::kBadMode);
   EXPECT_STREQ(a.reason, "link.mode: fc lockstep, vehicle free");
-  a = hello(lk::kModeLockstep, d, 2, 3, r.link->vehicle);
+  a = hello(lk::kModeLockstep, d, lk::kVersion + 1, lk::kVersion + 2, r.link->vehicle);
   EXPECT_EQ(a.status, lk::HelloStatus::kBadVersion);
   lk::MissionDigest other = d;
   other.resolution = 0.2;
-  a = hello(lk::kModeLockstep | lk::kModeCheckMission, other, 1, 1, r.link->vehicle);
+  a = hello(lk::kModeLockstep | lk::kModeCheckMission, other, lk::kVersion, lk::kVersion, r.link->vehicle);
   EXPECT_EQ(a.status, lk::HelloStatus::kBadMission);
   EXPECT_STREQ(a.reason, "map.resolution: fc 0.25, vehicle 0.20000000000000001");
-  a = hello(lk::kModeLockstep | lk::kModeCheckMission, d, 1, 1, r.link->vehicle);
+  a = hello(lk::kModeLockstep | lk::kModeCheckMission, d, lk::kVersion, lk::kVersion, r.link->vehicle);
   EXPECT_EQ(a.status, lk::HelloStatus::kOk);
   EXPECT_STREQ(a.software, kSoftware);
-  a = hello(lk::kModeLockstep, d, 1, 1, r.link->intruder);
+  a = hello(lk::kModeLockstep, d, lk::kVersion, lk::kVersion, r.link->intruder);
   EXPECT_EQ(a.status, lk::HelloStatus::kBusy);
   EXPECT_EQ(r.core->link_stats().refused, 4u);
 }

@@ -142,3 +142,30 @@ TEST(Mission, TheWayHomeIsNoLongerThanTheWayOut) {
   EXPECT_LE(back, out + 5.0) << "out " << out << " m, back " << back << " m";
   EXPECT_LE(r.final_tether_m, 0.5);
 }
+
+// Sorties (planner::ExplorerConfig::max_sorties): among the hall's racks the tether winds round
+// the clutter, and goals a flight from home could reach come out beyond L_MAX from where the
+// drone is. With one sortie (the paper) seed 21 comes home with them unexplored; with the
+// default it goes out again with the tether home and explores them, within L_MAX.
+TEST(Mission, AnotherSortieReachesWhatTheWoundTetherCouldNot) {
+  MissionConfig c;
+  c.world = "hall-cluttered";
+  c.seed = 21;
+  c.sorties = 1;
+  auto one = make(c);
+  ASSERT_TRUE(one);
+  const auto& r1 = one->run();
+  c.sorties = 3;
+  auto more = make(c);
+  ASSERT_TRUE(more);
+  const auto& r3 = more->run();
+  EXPECT_EQ(r1.diagnostics.sorties, 1u);
+  EXPECT_GT(r1.diagnostics.goals_beyond_tether, 0u);
+  EXPECT_LT(r1.explored_fraction, 0.99) << "the premise: one sortie leaves goals beyond the wound tether";
+  EXPECT_GE(r3.diagnostics.sorties, 2u);
+  EXPECT_GE(r3.explored_fraction, 0.99);
+  EXPECT_GT(r3.explored_fraction, r1.explored_fraction);
+  EXPECT_TRUE(r3.returned_home) << r3.end_state;
+  EXPECT_LE(r3.max_tether_m, r3.l_max_m);
+  EXPECT_LE(r3.final_tether_m, 0.5);
+}

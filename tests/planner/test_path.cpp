@@ -13,6 +13,7 @@
 #include "fixtures.h"
 #include "random_world.h"
 #include "string_pull.h"
+#include "tape/planner/grid_search.h"
 #include "tape/planner/path.h"
 #include "tape/planner/rrt.h"
 #include "tape/planner/tether.h"
@@ -335,6 +336,129 @@ TEST(Rrt, DefinedFailures) {
   InlinePath<64> enough;
   res = r->plan_path(wall, Vec3(2, 2, 5), Vec3(18, 2, 5), rng, enough);
   EXPECT_TRUE(res.ok()) << planner::to_string(res.status);
+}
+
+// A wall 4 m thick with one slit two cells (0.5 m) wide through it, full height and bent twice
+// (in at y = 7, along x = 10 to y = 3, out): sheets of free space as thin as Ξ^E gets beside a
+// frontier, at the planner map's 0.25 m. RRT-Connect's samples rarely fall in them and its
+// straight connections do not turn the corners; the grid fallback finds the way through, and
+// without it the query fails.
+namespace {
+BoxWorld slit_world() {
+  BoxWorld w(Aabb{Vec3::Zero(), Vec3(20, 10, 6)}, 0.25);
+  w.set_solid_outside(true);
+  w.add_box(Vec3(8, 0, 0), Vec3(9.75, 6.75, 6));
+  w.add_box(Vec3(8, 7.25, 0), Vec3(9.75, 10, 6));
+  w.add_box(Vec3(9.75, 0, 0), Vec3(10.25, 2.75, 6));
+  w.add_box(Vec3(9.75, 7.25, 0), Vec3(10.25, 10, 6));
+  w.add_box(Vec3(10.25, 0, 0), Vec3(12, 2.75, 6));
+  w.add_box(Vec3(10.25, 3.25, 0), Vec3(12, 10, 6));
+  return w;
+}
+
+struct OwnedGridSearch {
+  rt::MemoryBlock block;
+  planner::GridSearch search;
+  explicit OwnedGridSearch(std::uint32_t max_visited = 131072) {
+    rt::MemoryPlan plan;
+    planner::GridSearch::plan(plan, planner::GridSearchLimits{max_visited});
+    block = rt::MemoryBlock::allocate(plan.total_bytes());
+    rt::Carver carver(plan, block);
+    TAPE_ASSERT(search.init(carver, planner::GridSearchLimits{max_visited}));
+    TAPE_ASSERT(carver.complete());
+  }
+};
+}  // namespace
+
+TEST(Rrt, GridFallbackThreadsAThinSlit) {
+  const BoxWorld w = slit_world();
+  test::OwnedRrt r;
+  const Vec3 a(2, 2, 3), b(18, 3, 1);
+  int tree_failures = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    RrtConfig cfg;
+    cfg.max_iterations = 300;
+    cfg.grid_fallback = false;
+    InlinePath<1024> out;
+    rt::Rng g1(seed);
+    const bool tree_ok = r->plan_path(w, a, b, g1, out, cfg).ok();
+    tree_failures += !tree_ok;
+    // The same draws with the fallback: the trees do what they did, the grid answers the rest.
+    cfg.grid_fallback = true;
+    rt::Rng g2(seed);
+    const planner::RrtResult res = r->plan_path(w, a, b, g2, out, cfg);
+    ASSERT_TRUE(res.ok()) << planner::to_string(res.status) << " grid " << planner::to_string(res.grid_result.status);
+    EXPECT_EQ(res.grid, !tree_ok) << seed;
+    EXPECT_TRUE(planner::path_free(w, out.span()));
+    EXPECT_EQ(out.front(), a);
+    EXPECT_EQ(out.back(), b);
+    // Through the slit: at least its corners' chain, and not much more after the rope.
+    const double via = planner::distance(a, Vec3(8, 6.75, 2)) + 1.75 + 3.5 + 1.75 + planner::distance(Vec3(12, 3.25, 1), b);
+    EXPECT_GE(res.length, via - 1.0);
+    EXPECT_LE(res.length, via * 1.15);
+  }
+  EXPECT_GE(tree_failures, 6) << "the slit should defeat 300 iterations of RRT-Connect mostly";
+}
+
+TEST(GridSearch, OpenSpaceIsOneChordAndDeterministic) {
+  const BoxWorld w(Aabb{Vec3::Zero(), Vec3(10, 10, 4)}, 0.1);
+  OwnedGridSearch g;
+  InlinePath<64> out;
+  planner::GridSearchResult res = g.search.find(w, Vec3(1, 1, 1), Vec3(5, 4, 2), out);
+  ASSERT_TRUE(res.ok()) << planner::to_string(res.status);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_EQ(out[0], Vec3(1, 1, 1));
+  EXPECT_EQ(out[1], Vec3(5, 4, 2));
+  // Manhattan A* in open space expands the chain and little else.
+  EXPECT_LE(res.expanded, 2u * res.chain);
+
+  const BoxWorld s = slit_world();
+  InlinePath<64> first, again;
+  rt::AllocGuard guard;
+  res = g.search.find(s, Vec3(2, 2, 3), Vec3(18, 3, 1), first);
+  const planner::GridSearchResult res2 = g.search.find(s, Vec3(2, 2, 3), Vec3(18, 3, 1), again);
+  EXPECT_EQ(guard.allocations(), 0u) << guard.describe();
+  ASSERT_TRUE(res.ok()) << planner::to_string(res.status);
+  EXPECT_TRUE(planner::path_free(s, first.span()));
+  ASSERT_EQ(first.size(), again.size());
+  for (std::size_t i = 0; i < first.size(); ++i) EXPECT_EQ(first[i], again[i]);
+  EXPECT_EQ(res.expanded, res2.expanded);
+}
+
+TEST(GridSearch, DefinedFailures) {
+  // The goal sealed in a hollow box, in a world small enough to flood (40 × 40 × 20 cells).
+  BoxWorld w(Aabb{Vec3::Zero(), Vec3(4, 4, 2)}, 0.1);  // (cells of the space's resolution)
+  w.set_solid_outside(true);
+  w.add_box(Vec3(2, 2, 0.5), Vec3(3.5, 3.5, 0.6));
+  w.add_box(Vec3(2, 2, 1.4), Vec3(3.5, 3.5, 1.5));
+  w.add_box(Vec3(2, 2, 0.5), Vec3(2.1, 3.5, 1.5));
+  w.add_box(Vec3(3.4, 2, 0.5), Vec3(3.5, 3.5, 1.5));
+  w.add_box(Vec3(2, 2, 0.5), Vec3(3.5, 2.1, 1.5));
+  w.add_box(Vec3(2, 3.4, 0.5), Vec3(3.5, 3.5, 1.5));
+  const Vec3 out_side(0.5, 0.5, 1), in_side(2.75, 2.75, 1);
+  OwnedGridSearch g;
+  InlinePath<64> out;
+  planner::GridSearchResult res = g.search.find(w, out_side, in_side, out);
+  EXPECT_EQ(res.status, planner::GridSearchStatus::kNoPath);
+  EXPECT_GT(res.visited, 10000u);  // it flooded the outside
+  EXPECT_LT(res.visited, 32000u);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0], out_side);
+  OwnedGridSearch tiny(100);
+  res = tiny.search.find(w, out_side, in_side, out);
+  EXPECT_EQ(res.status, planner::GridSearchStatus::kVisitLimit);
+  EXPECT_EQ(res.visited, 100u);
+  res = g.search.find(w, Vec3(2.05, 3, 1), out_side, out);  // in a wall
+  EXPECT_EQ(res.status, planner::GridSearchStatus::kBlocked);
+  res = g.search.find(w, out_side, Vec3(5, 1, 1), out);  // outside the bounds
+  EXPECT_EQ(res.status, planner::GridSearchStatus::kBlocked);
+  // A path with a corner does not fit two points; it fits three.
+  const BoxWorld s = slit_world();
+  InlinePath<2> two;
+  res = g.search.find(s, Vec3(2, 2, 3), Vec3(18, 3, 1), two);
+  EXPECT_EQ(res.status, planner::GridSearchStatus::kPathOverflow);
+  ASSERT_EQ(two.size(), 1u);
+  EXPECT_TRUE(g.search.find(s, Vec3(2, 2, 3), Vec3(18, 3, 1), out).ok());
 }
 
 // A cavity is mostly rock: samples drawn until one is free (RrtConfig::free_sample_tries) waste

@@ -380,6 +380,7 @@ void FlightCore::fill_output(link::Output& o, Step cycle, std::uint32_t step_seq
   w.goals_not_cleared = d.goals_not_cleared;
   w.goals_beyond_tether = d.goals_beyond_tether;
   w.way_home_overflows = d.way_home_overflows;
+  w.sorties = d.sorties;
   for (int i = 0; i < 5; ++i) w.option_chosen[i] = d.option_chosen[i];
   w.map_changes = d.map_changes;
   w.setpoints_truncated = d.setpoints_truncated;

@@ -347,6 +347,7 @@ std::size_t encode(const Output& m, std::uint32_t seq, std::uint8_t* buf, std::s
   for (std::uint64_t v : d.option_chosen) w.u64(v);
   w.u64(d.map_changes);
   w.u64(d.setpoints_truncated);
+  w.u64(d.sorties);
   w.u32(d.contacts_max);
   w.u16(m.setpoint_count);
   w.u16(0);
@@ -391,6 +392,7 @@ DecodeError decode(const std::uint8_t* p, std::size_t n, Output* m) {
   for (std::uint64_t& v : d.option_chosen) v = r.u64();
   d.map_changes = r.u64();
   d.setpoints_truncated = r.u64();
+  d.sorties = r.u64();
   d.contacts_max = r.u32();
   m->setpoint_count = r.u16();
   r.reserved(2);

@@ -254,6 +254,7 @@ class FcEndpoint final : public PlannerEndpoint {
     diag_.goals_not_cleared = d.goals_not_cleared;
     diag_.goals_beyond_tether = d.goals_beyond_tether;
     diag_.way_home_overflows = d.way_home_overflows;
+    diag_.sorties = d.sorties;
     for (int i = 0; i < planner::kPathOptions; ++i) diag_.option_chosen[i] = d.option_chosen[i];
     diag_.map_changes = d.map_changes;
     diag_.setpoints_truncated = d.setpoints_truncated;

@@ -4,11 +4,15 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <map>
 #include <sstream>
+#include <vector>
 
 #include "sim/mapper.h"
 #include "sim/planner_endpoint.h"
@@ -67,6 +71,7 @@ std::string check_config(const MissionConfig& c) {
   if (!std::isfinite(c.l_max) || c.l_max < 0) return "--l-max must be >= 0 m (0: the world's L_MAX)";
   if (!finite_pos(c.scan_period) || c.scan_period > 60) return "--scan-period must be in (0, 60] s";
   if (!finite_pos(c.max_time)) return "--max-time must be > 0 s";
+  if (c.sorties < 1 || c.sorties > 100) return "--sorties must be in [1, 100]";
   const std::string lidar = Lidar::check(c.lidar);
   if (!lidar.empty()) return lidar;
   return check_endpoint_config(c);
@@ -114,6 +119,7 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   ec.k4 = c.k4;
   ec.l_max = c.l_max > 0 ? c.l_max : w.l_max();
   ec.seed = c.seed;
+  ec.max_sorties = c.sorties;
   if (const char* v = std::getenv("TAPE_DEBUG_IDLE_CYCLES")) ec.max_idle_global_cycles = std::atoi(v);  // experiments
   if (std::getenv("TAPE_DEBUG_NO_RETRACE")) ec.retrace_home = false;  // experiments
   if (std::getenv("TAPE_DEBUG_INCREMENTAL_CLUSTERS")) ec.incremental_clusters = true;  // experiments
@@ -290,10 +296,10 @@ void Mission::local_task(void* self, const rt::Tick& t) {
   const planner::PlannerOutput& out = m->planner_->output();
   if (out.replanned && std::getenv("TAPE_DEBUG_LOCAL")) {
     const planner::LocalPlan& lp = m->explorer_->local().result();
-    std::fprintf(stderr, "t=%.1f %s pos=(%.1f %.1f %.1f) goal=(%.1f %.1f %.1f) L=%.1f cp=%u chosen=%s q=%u fail=%u snapfail=%u |",
+    std::fprintf(stderr, "t=%.1f %s pos=(%.1f %.1f %.1f) goal=(%.1f %.1f %.1f) L=%.1f cp=%u chosen=%s q=%u fail=%u grid=%u snapfail=%u |",
                  rt::to_seconds(t.release), planner::to_string(out.state), m->pos_.x(), m->pos_.y(), m->pos_.z(),
                  out.goal.x(), out.goal.y(), out.goal.z(), out.tether_length, out.contacts, planner::to_string(lp.chosen),
-                 lp.rrt_queries, lp.rrt_failures, lp.snap_failures);
+                 lp.rrt_queries, lp.rrt_failures, lp.rrt_grid_paths, lp.snap_failures);
     for (int o = 0; o < planner::kPathOptions; ++o) {
       const planner::OptionScore& sc = lp.options[o];
       if (sc.built)
@@ -562,6 +568,22 @@ void Mission::finish() {
                  shadow_->length(), shadow_->max_length(), shadow_->contact_count(), r.final_tether_m, r.max_tether_m,
                  r.model_final_tether_m, r.model_max_tether_m);
   r.explored_fraction = explored_fraction(*world_, explorer_->map());
+  if (std::getenv("TAPE_DEBUG_UNSEEN")) {  // the observable voxels the planner's map never knew, per 2 m cell
+    std::map<std::array<int, 3>, int> cells;
+    for (const std::uint32_t i : world_->observable()) {
+      const Vec3 c = world_->grid().center(i);
+      if (explorer_->map().state_at(c) != planner::Occupancy::kUnknown) continue;
+      ++cells[{static_cast<int>(std::floor(c.x() / 2)), static_cast<int>(std::floor(c.y() / 2)),
+               static_cast<int>(std::floor(c.z() / 2))}];
+    }
+    std::vector<std::pair<int, std::array<int, 3>>> by;
+    for (const auto& [k, n] : cells) by.push_back({n, k});
+    std::sort(by.rbegin(), by.rend());
+    std::fprintf(stderr, "unseen observable voxels: %zu cells of 2 m\n", by.size());
+    for (std::size_t k = 0; k < by.size() && k < 25; ++k)
+      std::fprintf(stderr, "  %5d at (%d..%d, %d..%d, %d..%d)\n", by[k].first, 2 * by[k].second[0], 2 * by[k].second[0] + 2,
+                   2 * by[k].second[1], 2 * by[k].second[1] + 2, 2 * by[k].second[2], 2 * by[k].second[2] + 2);
+  }
   r.contact_points_max = planner_->diagnostics().contacts_max;
   r.completed = r.returned_home && out.reason == planner::ReturnReason::kExplored;
   r.global = figures(runner_.stats(1));

@@ -56,6 +56,7 @@ struct MissionConfig {
   LidarConfig lidar;
   double scan_period = 0.5;    // s between scans (the rate at which the SLAM map is published)
   double max_time = 3600.0;    // s of mission time before the run is called off
+  int sorties = 3;             // planner::ExplorerConfig::max_sorties (1: the paper's single flight)
   bool can = false;
   std::string can_faults;      // CanRig fault string ("loss=0.3,…"), implies can
   // tape-fc (sim/planner_endpoint.h): the planner runs there, over the vehicle link, lock-step.

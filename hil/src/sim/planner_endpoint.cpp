@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "sim/mission.h"
+#include "tape/planner/explorer.h"
 
 namespace tape::hil {
 
@@ -46,6 +47,9 @@ std::string check_endpoint_config(const MissionConfig& c) {
   if (c.fc.empty()) return c.pace > 0 ? "--pace needs --fc (it paces the lock-step link)" : "";
   if (c.can || !c.can_faults.empty())
     return "--fc: the spool and ESCs are tape-fc's (its CAN interface): drop --can and --can-faults";
+  if (c.sorties != planner::ExplorerConfig{}.max_sorties)
+    return "--sorties: tape-fc flies its planner's default (" + std::to_string(planner::ExplorerConfig{}.max_sorties) +
+           "); drop --sorties with --fc";
   return {};
 }
 

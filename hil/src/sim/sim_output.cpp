@@ -71,6 +71,7 @@ nlohmann::json to_json(const MissionResult& r) {
   j["goals_not_cleared"] = d.goals_not_cleared;
   j["goals_beyond_tether"] = d.goals_beyond_tether;
   j["way_home_overflows"] = d.way_home_overflows;
+  j["sorties"] = d.sorties;
   if (r.can)
     j["can"] = {{"holds", r.can_holds}, {"return_homes", r.can_return_homes}, {"reasons", r.can_reasons}};
   if (!r.fc.empty())

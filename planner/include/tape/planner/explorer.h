@@ -85,6 +85,12 @@ struct ExplorerConfig {
   rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
   int max_idle_global_cycles = 10;   // GlobalConfig::max_idle_cycles (0: solve every cycle)
   bool retrace_home = true;          // LocalConfig::retrace_home
+  // A mission that comes home with nothing left to explore, while goals were set aside this
+  // sortie because every path there needed more than l_max (the tether was wound round the
+  // clutter) though a path from home needs less (LocalPlan::from_home_length), goes out again
+  // from home, the places set aside forgotten, if the tether came home too
+  // (LocalConfig::rth_recover_length): up to this many sorties in all (1: the paper's single one).
+  int max_sorties = 3;
   FrontierFilters filters;
 };
 
@@ -108,6 +114,7 @@ struct ExplorerDiagnostics {
   std::uint64_t goals_not_cleared = 0; // reached, but the cluster stayed
   std::uint64_t goals_beyond_tether = 0; // … of goals_set_aside: every path there needs more than l_max
   std::uint64_t way_home_overflows = 0;  // the way home's vias full: its progress given up (kMaxVias)
+  std::uint64_t sorties = 1;             // flights out from home (ExplorerConfig::max_sorties)
   std::uint64_t option_chosen[kPathOptions] = {};
   std::uint64_t map_changes = 0;
   std::uint64_t setpoints_truncated = 0;
@@ -170,8 +177,13 @@ class Explorer {
   // The way home (the retrace): the breadcrumbs up to rth_k_ (those laid before the way home
   // began, less the ones already passed), then rth_vias_, the drone's positions where the chord
   // to the next point would have cut across something on the way. Home first, drone side last:
-  // flown reversed it goes round everything the flight went round (follow_way_home()).
+  // flown reversed it goes round everything the flight went round (follow_way_home()). Only this
+  // sortie's breadcrumbs count: home (crumb 0), then those from sortie_crumb_ on (the earlier
+  // sorties came home: their loops are undone).
   static constexpr std::size_t kMaxVias = 64;
+  std::size_t sortie_crumb_ = 1;
+  // The breadcrumb before crumb k (> 0) on this sortie's chain.
+  std::size_t crumb_before(std::size_t k) const { return k == sortie_crumb_ ? 0 : k - 1; }
   bool rth_tracking_ = false;
   bool rth_given_up_ = false;  // the vias overflowed: the whole chain for the rest of the way home
   std::size_t rth_k_ = 0;
@@ -192,6 +204,7 @@ class Explorer {
   bool map_changed_ = false;
   int plan_age_ = 0;
   bool reached_ = false;        // the last goal was reached at reached_at_
+  std::uint64_t beyond_this_sortie_ = 0;  // goals set aside as beyond the tether since home, within l_max of it
   Vec3 reached_pos_ = Vec3::Zero();
   rt::Nanos reached_at_ = 0;
   PlannerOutput out_{};

@@ -140,6 +140,12 @@ class GlobalPlanner {
   // oldest temporary one is replaced, and with none, the oldest abandoned one (it may come back:
   // counted in GlobalOutput::aside_forgotten). O(kMaxAside).
   void set_aside(const Vec3& viewpoint, int cycles);
+  // Forgets every place set aside (a new sortie from home: with the tether home, places beyond
+  // its reach before may not be now). O(1).
+  void forget_asides() {
+    aside_.clear();
+    dirty_ = true;
+  }
   static constexpr std::size_t kMaxAside = 256;
   static constexpr int kMaxRetries = 3;
   static constexpr double kAsideRadius = 1.0;

@@ -96,10 +96,15 @@ struct LocalPlan {
   OptionScore options[kPathOptions];
   std::uint32_t rrt_queries = 0;
   std::uint32_t rrt_failures = 0;
+  std::uint32_t rrt_grid_paths = 0;  // queries the trees missed and the grid search answered
   std::uint32_t snap_failures = 0;  // contact points without a Ξ^E stand-in: T_CPG not built
   std::uint32_t predictions_shared = 0;  // options identical to an earlier one: its score reused
   std::uint32_t retrace_failures = 0;    // on the way home: the reversed flight could not be used
   bool beyond_tether = false;  // not ok because every option found needs more than l_max
+  // Exploring: the length of τ2 = RRT-Rope(home, goal), the most tether a flight from home to
+  // the goal needs (a string flown along a path from its end is never longer than the path);
+  // infinite if τ2 was not built.
+  double from_home_length = 1e300;
 };
 
 class LocalPlanner {

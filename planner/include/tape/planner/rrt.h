@@ -14,11 +14,16 @@
 // Randomness only from the caller's rt::Rng (seed it from, e.g., (mission seed, cycle, query)):
 // same inputs and seed, same path, bit for bit.
 //
-// Bounds: max_iterations iterations, max_nodes nodes over both trees, the rope shortcut's own
-// bound. Failure is reported (RrtStatus), never a crash; `out` then holds just the start.
+//  - fallback (grid_fallback): when the trees do not connect within max_iterations or
+//    max_nodes, a bounded A* over the voxels of xi_e (grid_search.h) looks for the path sampling
+//    missed, in thin sheets of Ξ^E beside frontiers; its path gets the same rope shortcut. Counted
+//    in RrtResult::grid (and grid_status when it fails too).
+// Bounds: max_iterations iterations, max_nodes nodes over both trees, the grid search's
+// max_visited cells, the rope shortcut's own bound. Failure is reported (RrtStatus), never a
+// crash; `out` then holds just the start.
 // Memory (from the memory plan): max_nodes × 40 B (nodes and per-tree index lists)
 // + grid_cells × 16 B (two trees' heads and stamps) + 3 × max_path_points × 24 B (about 0.8 MB
-// with the default limits). No allocation after init. Time per iteration: O(1) collision checks per
+// with the default limits) + the grid search's (7 MB for its default 131072 cells; 0 cells: none). No allocation after init. Time per iteration: O(1) collision checks per
 // step plus the nearest-neighbour search (typically O(1) cells, at worst O(nodes)).
 #pragma once
 
@@ -26,6 +31,7 @@
 
 #include "tape/planner/buffer.h"
 #include "tape/planner/collision.h"
+#include "tape/planner/grid_search.h"
 #include "tape/planner/path.h"
 #include "tape/rt/memory_plan.h"
 #include "tape/rt/prng.h"
@@ -36,6 +42,7 @@ struct RrtLimits {
   std::uint32_t max_nodes = 4096;        // both trees together
   std::uint32_t grid_cells = 32768;      // nearest-neighbour grid over the bounds
   std::uint32_t max_path_points = 1024;  // raw path and rope scratch (densified path)
+  std::uint32_t grid_visited = 131072;   // the fallback grid search's cells (0: no fallback)
 };
 
 struct RrtConfig {
@@ -45,6 +52,7 @@ struct RrtConfig {
   std::uint32_t free_sample_tries = 16;  // samples drawn per iteration until one is in Ξ^E
   bool straight_first = true;  // try start→goal before growing trees
   bool shortcut = true;        // apply the rope shortcut (false: raw RRT-Connect path)
+  bool grid_fallback = true;   // A* over the voxels when the trees do not connect
   RopeConfig rope;
 };
 
@@ -66,6 +74,8 @@ struct RrtResult {
   std::uint32_t nodes = 0;
   std::uint32_t segment_checks = 0;  // RRT's own (the rope shortcut's are in rope.checks)
   std::uint32_t nn_brute = 0;        // nearest-neighbour queries that fell back to brute force
+  bool grid = false;                 // the trees did not connect; the grid search was run
+  GridSearchResult grid_result;      // … and what it did (status kOk: the path is its)
   double raw_length = 0.0;
   double length = 0.0;
   RopeStats rope;
@@ -107,6 +117,8 @@ class RrtRope {
   std::uint32_t cell_of(const Vec3& p, std::int32_t* ix, std::int32_t* iy, std::int32_t* iz) const;
   std::int32_t nearest_brute(int tree, const Vec3& q) const;
   bool build_path(int tree_a, std::int32_t na, std::int32_t nb, Path& raw) const;
+  // The rope shortcut of raw (in path_a_) into out; false: a buffer overflowed.
+  bool finish(const CollisionSpace& xi_e, Path& raw, Path& out, const RrtConfig& cfg, RrtResult& res);
 
   RrtLimits limits_{};
   Node* nodes_ = nullptr;
@@ -122,6 +134,7 @@ class RrtRope {
   double cell_ = 1.0;
   std::int32_t dims_[3] = {1, 1, 1};
   mutable std::uint32_t nn_brute_ = 0;
+  GridSearch grid_search_;
 };
 
 }  // namespace tape::planner

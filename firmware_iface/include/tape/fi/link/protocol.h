@@ -22,7 +22,7 @@
 namespace tape::fi::link {
 
 inline constexpr std::uint32_t kMagic = 0x45504154u;  // the bytes 'T' 'A' 'P' 'E' on the wire
-inline constexpr std::uint8_t kVersion = 1;           // the only version so far
+inline constexpr std::uint8_t kVersion = 2;           // 2: Output carries the sortie count
 inline constexpr std::size_t kHeaderSize = 16;
 inline constexpr std::size_t kMaxDatagram = 65000;    // fits UDP (65507) and Unix datagrams
 inline constexpr std::size_t kMaxChangesPerBatch = 4096;
@@ -131,6 +131,7 @@ struct Diagnostics {  // planner::ExplorerDiagnostics on the wire
   std::uint64_t local_cycles = 0, global_cycles = 0, replans = 0, plan_failures = 0;
   std::uint64_t retrace_fallbacks = 0, goals_set_aside = 0, goals_not_cleared = 0, goals_beyond_tether = 0;
   std::uint64_t way_home_overflows = 0;
+  std::uint64_t sorties = 1;
   std::uint64_t option_chosen[5] = {};
   std::uint64_t map_changes = 0, setpoints_truncated = 0;
   std::uint32_t contacts_max = 1;
@@ -221,7 +222,7 @@ inline constexpr std::size_t kHelloPayload = 144;
 inline constexpr std::size_t kHelloAckPayload = 8 + kReasonLen + kSoftwareLen;
 inline constexpr std::size_t kPosePayload = 48;
 inline constexpr std::size_t kMapChangesFixed = 16;
-inline constexpr std::size_t kOutputFixed = 248;
+inline constexpr std::size_t kOutputFixed = 256;
 inline constexpr std::size_t kHistRequestPayload = 8;
 inline constexpr std::size_t kHistFixed = 12;
 inline constexpr std::size_t kByePayload = 8;
