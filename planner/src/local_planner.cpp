@@ -272,6 +272,14 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
       result_.ok = true;
     }
   }
+  // On the way home with no option predicted to bring the tether home, the retrace: the flight
+  // reversed is the one way home that unwinds what the flight wound, whatever a 200 m prediction
+  // says. Predictions of the same retrace from one replan to the next said 0 m and then 79 m at
+  // home (hall-cluttered seed 10); taking the lowest f among options none of which recovers sent
+  // the drone round the racks the other way, and it came home with 77 m out.
+  if (rth && retrace && back.built && back.ok && result_.ok &&
+      !recovers(result_.options[static_cast<int>(result_.chosen)], rth))
+    result_.chosen = PathOption::kHGt;
   if (!rth && result_.ok && result_.options[static_cast<int>(result_.chosen)].over) {
     result_.ok = false;
     result_.beyond_tether = true;

@@ -169,3 +169,19 @@ TEST(Mission, AnotherSortieReachesWhatTheWoundTetherCouldNot) {
   EXPECT_LE(r3.max_tether_m, r3.l_max_m);
   EXPECT_LE(r3.final_tether_m, 0.5);
 }
+
+// On the way home with no option predicted to bring the tether home, the flight reversed (the
+// retrace) is flown, not the least f. Seed 10 of the hall chose by f among such options and came
+// home with 77 m out, round the racks the other way.
+TEST(Mission, WithNoOptionPredictedHomeTheRetraceIsFlown) {
+  MissionConfig c;
+  c.world = "hall-cluttered";
+  c.seed = 10;
+  auto m = make(c);
+  ASSERT_TRUE(m);
+  const auto& r = m->run();
+  EXPECT_TRUE(r.returned_home) << r.end_state;
+  EXPECT_LE(r.final_tether_m, 0.5);
+  EXPECT_LE(r.model_final_tether_m, 0.5);
+  EXPECT_LE(r.max_tether_m, r.l_max_m);
+}

@@ -27,7 +27,10 @@
 // (counted in retrace_failures). T^t_CPG through the contacts competes only while the retrace is
 // not predicted to bring the tether home: among shelves and pipes the tether slides off ends the
 // flight went round, so the flight reversed can wind it the other way (hall-cluttered seeds 1
-// and 6 came home with 71 m), while taking the two in turns sends the drone to and fro.
+// and 6 came home with 71 m), while taking the two in turns sends the drone to and fro. When no
+// option is predicted to bring the tether home, the retrace is taken, not the least f: its long
+// predictions flicker (0 m, then 79 m at home for the same retrace), and the least f among
+// options that all come home wound leads round the clutter the other way.
 //
 // Pure and deterministic: RRT randomness from rt::Rng(seed, option) streams. Memory: fixed path
 // buffers from the plan. Time: up to 4 + contacts RRT-Rope queries, 2 rope shortcuts, 2 tether
