@@ -55,22 +55,10 @@ bool GridSearch::init(rt::Carver& carver, const GridSearchLimits& l) {
   return true;
 }
 
-std::uint32_t GridSearch::slot_of(std::uint32_t key, bool* inserted) {
+std::uint32_t GridSearch::probe(std::uint32_t key) const {
   std::uint32_t s = (key * 0x9E3779B1u) & mask_;
-  for (;; s = (s + 1) & mask_) {
-    Entry& e = table_[s];
-    if (e.stamp != stamp_) {
-      if (used_ >= limits_.max_visited) return kNone;
-      e = Entry{key, kNone, stamp_, kNone};
-      ++used_;
-      *inserted = true;
-      return s;
-    }
-    if (e.key == key) {
-      *inserted = false;
-      return s;
-    }
-  }
+  while (table_[s].stamp == stamp_ && table_[s].key != key) s = (s + 1) & mask_;
+  return s;  // the table is at most half full: a free slot is always found
 }
 
 GridSearchResult GridSearch::find(const CollisionSpace& space, const Vec3& start, const Vec3& goal, Path& out,
@@ -92,10 +80,16 @@ GridSearchResult GridSearch::find(const CollisionSpace& space, const Vec3& start
   const auto key_of = [&](int x, int y, int z) {
     return static_cast<std::uint32_t>(x + static_cast<std::int64_t>(nx) * (y + static_cast<std::int64_t>(ny) * z));
   };
+  const auto coords = [&](std::uint32_t key, int c[3]) {
+    const std::uint32_t yz = key / static_cast<std::uint32_t>(nx);
+    c[0] = static_cast<int>(key % static_cast<std::uint32_t>(nx));
+    c[1] = static_cast<int>(yz % static_cast<std::uint32_t>(ny));
+    c[2] = static_cast<int>(yz / static_cast<std::uint32_t>(ny));
+  };
   const auto centre = [&](std::uint32_t key) {
-    const std::uint32_t x = key % static_cast<std::uint32_t>(nx), yz = key / static_cast<std::uint32_t>(nx);
-    const std::uint32_t y = yz % static_cast<std::uint32_t>(ny), z = yz / static_cast<std::uint32_t>(ny);
-    return Vec3(b.lo.x() + r * (x + 0.5), b.lo.y() + r * (y + 0.5), b.lo.z() + r * (z + 0.5));
+    int c[3];
+    coords(key, c);
+    return Vec3(b.lo.x() + r * (c[0] + 0.5), b.lo.y() + r * (c[1] + 0.5), b.lo.z() + r * (c[2] + 0.5));
   };
   int cs[3], cg[3];
   res.status = GridSearchStatus::kBlocked;
@@ -109,18 +103,17 @@ GridSearchResult GridSearch::find(const CollisionSpace& space, const Vec3& start
     for (std::uint32_t i = 0; i <= mask_; ++i) table_[i].stamp = 0;
     stamp_ = 1;
   }
-  used_ = 0;
   open_.clear();
   const auto h = [&](int x, int y, int z) {
     return static_cast<std::uint32_t>(std::abs(x - cg[0]) + std::abs(y - cg[1]) + std::abs(z - cg[2]));
   };
-  bool inserted = false;
-  const std::uint32_t s0 = slot_of(ks, &inserted);
-  table_[s0].g = 0;
+  const std::uint32_t s0 = probe(ks);
+  table_[s0] = Entry{ks, kNone, stamp_, 0};
+  used_ = 1;
   open_.push(Open{kWeight * h(cs[0], cs[1], cs[2]), 0, s0});
   std::uint32_t found = kNone;
   res.status = GridSearchStatus::kNoPath;
-  while (!open_.empty() && found == kNone) {
+  while (!open_.empty()) {
     const Open o = open_.pop();
     Entry& e = table_[o.slot];
     if (e.g != o.g) continue;  // closed, or a stale entry of a cell reached cheaper since
@@ -130,10 +123,8 @@ GridSearchResult GridSearch::find(const CollisionSpace& space, const Vec3& start
       found = o.slot;
       break;
     }
-    const std::uint32_t x = e.key % static_cast<std::uint32_t>(nx), yz = e.key / static_cast<std::uint32_t>(nx);
-    const int c[3] = {static_cast<int>(x), static_cast<int>(yz % static_cast<std::uint32_t>(ny)),
-                      static_cast<int>(yz / static_cast<std::uint32_t>(ny))};
-    const std::uint32_t parent_slot = o.slot;
+    int c[3];
+    coords(e.key, c);
     for (int d = 0; d < 6; ++d) {
       int n[3] = {c[0], c[1], c[2]};
       n[d >> 1] += (d & 1) ? 1 : -1;
@@ -141,8 +132,7 @@ GridSearchResult GridSearch::find(const CollisionSpace& space, const Vec3& start
       const std::uint32_t nk = key_of(n[0], n[1], n[2]);
       const std::uint32_t g = o.g + 1;
       // Look first (a cell seen before costs no point_free), insert only free cells.
-      std::uint32_t s = (nk * 0x9E3779B1u) & mask_;
-      while (table_[s].stamp == stamp_ && table_[s].key != nk) s = (s + 1) & mask_;
+      const std::uint32_t s = probe(nk);
       if (table_[s].stamp == stamp_) {
         if ((table_[s].g & kClosed) || table_[s].g <= g) continue;
       } else {
@@ -155,7 +145,7 @@ GridSearchResult GridSearch::find(const CollisionSpace& space, const Vec3& start
         ++used_;
       }
       table_[s].g = g;
-      table_[s].parent = parent_slot;
+      table_[s].parent = o.slot;
       if (!open_.push(Open{g + kWeight * h(n[0], n[1], n[2]), g, s})) {
         res.status = GridSearchStatus::kVisitLimit;
         break;
@@ -167,60 +157,47 @@ GridSearchResult GridSearch::find(const CollisionSpace& space, const Vec3& start
   if (found == kNone) return res;
 
   // Thin the chain goal → start by line of sight, emitting in reverse, then turn it round.
-  out.clear();
-  const auto emit = [&](const Vec3& p) { return out.push_back(p); };
+  const auto fail = [&](GridSearchStatus st) {
+    res.status = st;
+    out.clear();
+    out.push_back(start);
+    return res;
+  };
   const auto check = [&](const Vec3& a, const Vec3& q) {
     ++res.segment_checks;
     return space.segment_free(a, q);
   };
-  Vec3 anchor = goal, last = goal;
-  bool have_last = false, last_ok = false;
-  if (!emit(goal)) {
-    res.status = GridSearchStatus::kPathOverflow;
-  } else {
-    std::uint32_t slot = found;
-    for (bool done = false; !done;) {
-      Vec3 p;
-      if (slot != kNone) {
-        p = centre(table_[slot].key);
-        slot = table_[slot].parent;
-        ++res.chain;
-      } else {
-        p = start;
-        done = true;
-      }
-      if (have_last && (p - anchor).norm() <= los_reach && check(anchor, p)) {
-        last = p;
-        last_ok = true;
-        continue;
-      }
+  out.clear();
+  if (!out.push_back(goal)) return fail(GridSearchStatus::kPathOverflow);
+  Vec3 anchor = goal, last = goal;  // `last`: the latest point not emitted yet
+  bool have_last = false, last_ok = false;  // last_ok: the chord anchor → last is free
+  for (std::uint32_t slot = found;;) {
+    const bool at_start = slot == kNone;
+    const Vec3 p = at_start ? start : centre(table_[slot].key);
+    if (!at_start) {
+      slot = table_[slot].parent;
+      ++res.chain;
+    }
+    if (have_last && (p - anchor).norm() <= los_reach && check(anchor, p)) {
+      last = p;  // the chord skips the point before p
+      last_ok = true;
+    } else {
       if (have_last) {
-        if (!last_ok) break;
-        if (!emit(last)) {
-          res.status = GridSearchStatus::kPathOverflow;
-          break;
-        }
+        if (!last_ok) return fail(GridSearchStatus::kBlocked);
+        if (!out.push_back(last)) return fail(GridSearchStatus::kPathOverflow);
         anchor = last;
       }
       last = p;
       last_ok = check(anchor, p);
       have_last = true;
     }
-    if (res.status != GridSearchStatus::kPathOverflow) {
-      if (!last_ok) {
-        res.status = GridSearchStatus::kBlocked;  // a face step not free: the space is finer than its cells
-      } else if (!emit(last)) {
-        res.status = GridSearchStatus::kPathOverflow;
-      } else {
-        std::reverse(out.begin(), out.end());
-        res.status = GridSearchStatus::kOk;
-      }
-    }
+    if (at_start) break;
   }
-  if (!res.ok()) {
-    out.clear();
-    out.push_back(start);
-  }
+  // A face step not free: the space is finer than its cells.
+  if (!last_ok) return fail(GridSearchStatus::kBlocked);
+  if (!out.push_back(last)) return fail(GridSearchStatus::kPathOverflow);
+  std::reverse(out.begin(), out.end());
+  res.status = GridSearchStatus::kOk;
   return res;
 }
 

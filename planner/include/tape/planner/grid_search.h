@@ -95,8 +95,8 @@ class GridSearch {
   static constexpr std::uint32_t kWeight = 2;  // of the heuristic (see above)
   static constexpr std::uint32_t kClosed = 0x80000000u;
 
-  // The slot of `key`, inserting it (g = kNone) if absent; kNone when the table is full.
-  std::uint32_t slot_of(std::uint32_t key, bool* inserted);
+  // The slot holding `key` in this query, or the free slot where it would go.
+  std::uint32_t probe(std::uint32_t key) const;
 
   GridSearchLimits limits_{};
   Entry* table_ = nullptr;
