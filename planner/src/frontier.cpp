@@ -84,6 +84,34 @@ bool FrontierFilters::filtered(const Vec3& p) const {
   return false;
 }
 
+namespace {
+
+std::size_t memo_slots(std::size_t clusters) {
+  std::size_t n = 16;
+  while (n < 2 * clusters) n <<= 1;
+  return n;
+}
+
+std::uint32_t memo_hash(std::uint32_t key) { return static_cast<std::uint32_t>((key * 0x9E3779B97F4A7C15ull) >> 32); }
+
+}  // namespace
+
+const FrontierProcessor::Memo* FrontierProcessor::memo_find(std::uint32_t key) const {
+  const Memo* t = memo_[(pass_ - 1) & 1];
+  for (std::uint32_t h = memo_hash(key) & memo_mask_;; h = (h + 1) & memo_mask_) {
+    if (t[h].pass != pass_ - 1) return nullptr;
+    if (t[h].key == key) return &t[h];
+  }
+}
+
+void FrontierProcessor::memo_put(std::uint32_t key, bool has, const Vec3& vp) {
+  // At most max_clusters keys per pass in twice as many slots: a free slot is always found.
+  Memo* t = memo_[pass_ & 1];
+  std::uint32_t h = memo_hash(key) & memo_mask_;
+  while (t[h].pass == pass_ && t[h].key != key) h = (h + 1) & memo_mask_;
+  t[h] = Memo{pass_, key, has, vp};
+}
+
 void FrontierProcessor::plan(rt::MemoryPlan& plan, const FrontierLimits& l) {
   plan.add<FrontierVoxel>("frontier.collected", l.max_frontier_voxels);
   plan.add<FrontierVoxel>("frontier.order", l.max_frontier_voxels);
@@ -98,6 +126,7 @@ void FrontierProcessor::plan(rt::MemoryPlan& plan, const FrontierLimits& l) {
   plan.add<Range>("frontier.split_stack", 64);
   plan.add<Flood>("frontier.flood", l.max_frontier_voxels);
   plan.add<FrontierVoxel>("frontier.split_tmp", l.max_frontier_voxels);
+  plan.add<Memo>("frontier.memo", 2 * memo_slots(l.max_clusters));
 }
 
 bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
@@ -114,7 +143,13 @@ bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
   auto* st = carver.take<Range>("frontier.split_stack", 64);
   auto* fl = carver.take<Flood>("frontier.flood", l.max_frontier_voxels);
   split_tmp_ = carver.take<FrontierVoxel>("frontier.split_tmp", l.max_frontier_voxels);
+  const std::size_t slots = memo_slots(l.max_clusters);
+  Memo* memo = carver.take<Memo>("frontier.memo", 2 * slots);
   if (!carver.ok()) return false;
+  for (std::size_t i = 0; i < 2 * slots; ++i) memo[i] = Memo{UINT64_MAX, 0, false, Vec3::Zero()};  // in no table
+  memo_[0] = memo;
+  memo_[1] = memo + slots;
+  memo_mask_ = static_cast<std::uint32_t>(slots - 1);
   collected_.init(col, l.max_frontier_voxels);
   order_.init(ord, l.max_frontier_voxels);
   rest_.init(rst, l.max_frontier_voxels);
@@ -139,30 +174,20 @@ std::uint32_t tie_key(std::uint32_t i) {
 
 }  // namespace
 
-void FrontierProcessor::shape(PlannerMap& map, Candidate& k) {
-  // In voxel units with integer sums, and ties broken by tie_key(): the result depends on the
-  // cluster's voxels, not on the order clustering found them in.
-  const GridGeometry& g = map.grid();
+void FrontierProcessor::shape(const GridGeometry& g, Candidate& k, const std::int64_t (&sum)[3]) {
+  // In voxel units with the exact integer sums of the range that made the cluster, and ties broken
+  // by tie_key(): the result depends on the cluster's voxels, not on the order clustering found
+  // them in. One pass over the voxels (for m_c), right after splitting read them.
   Cluster& c = k.c;
-  std::int64_t sum[3] = {0, 0, 0};
-  int lo[3] = {INT16_MAX, INT16_MAX, INT16_MAX}, hi[3] = {INT16_MIN, INT16_MIN, INT16_MIN};
-  for (std::uint32_t i = 0; i < c.count; ++i) {
-    const FrontierVoxel& v = order_[c.first + i];
-    const int p[3] = {v.x, v.y, v.z};
-    for (int a = 0; a < 3; ++a) {
-      sum[a] += p[a];
-      lo[a] = std::min(lo[a], p[a]);
-      hi[a] = std::max(hi[a], p[a]);
-    }
-  }
   const double n = static_cast<double>(c.count);
   const double m[3] = {static_cast<double>(sum[0]) / n, static_cast<double>(sum[1]) / n,
                        static_cast<double>(sum[2]) / n};
   c.centroid = g.origin + g.resolution * Vec3(m[0] + 0.5, m[1] + 0.5, m[2] + 0.5);
-  c.box.lo = g.center(lo[0], lo[1], lo[2]);
-  c.box.hi = g.center(hi[0], hi[1], hi[2]);
+  c.box.lo = g.center(k.lo[0], k.lo[1], k.lo[2]);
+  c.box.hi = g.center(k.hi[0], k.hi[1], k.hi[2]);
   double best = std::numeric_limits<double>::infinity();
   std::uint32_t best_key = 0;
+  const FrontierVoxel* mc = nullptr;
   for (std::uint32_t i = 0; i < c.count; ++i) {
     const FrontierVoxel& v = order_[c.first + i];
     const double dx = v.x - m[0], dy = v.y - m[1], dz = v.z - m[2];
@@ -171,10 +196,11 @@ void FrontierProcessor::shape(PlannerMap& map, Candidate& k) {
     if (d < best || (d == best && key < best_key)) {
       best = d;
       best_key = key;
-      c.mc = g.center(v.x, v.y, v.z);
+      mc = &v;
     }
   }
-  k.shaped = true;
+  c.mc = g.center(mc->x, mc->y, mc->z);
+  k.mc_index = mc->index;
 }
 
 bool FrontierProcessor::stale(const PlannerMap& map, const Candidate& k) const {
@@ -339,6 +365,7 @@ void FrontierProcessor::split_and_emit(PlannerMap& map, std::uint32_t first, std
       k.lo[a] = static_cast<std::int16_t>(r.lo[a]);
       k.hi[a] = static_cast<std::int16_t>(r.hi[a]);
     }
+    shape(map.grid(), k, r.sum);
     if (!candidates_.push_back(k)) {
       ++stats_.dropped;
       keep_aside(r.first, r.count);
@@ -381,9 +408,13 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
   // 0. What the kept state may be reused for. The map's counters say whether `changes` are all of
   // them (every set() counts one applied or ignored change).
   const std::uint64_t counter = map.stats().changes_applied + map.stats().changes_ignored;
-  const bool fresh = !valid_ || map_ != &map || g.nx != grid_.nx || g.ny != grid_.ny || g.nz != grid_.nz ||
-                     !(g.origin == grid_.origin) || g.resolution != grid_.resolution || !same_filters(filters, filters_);
-  const bool search_all = fresh || !changes_known || counter - map_counter_ != n_changes;
+  const bool same_map = map_ == &map && g.nx == grid_.nx && g.ny == grid_.ny && g.nz == grid_.nz &&
+                        g.origin == grid_.origin && g.resolution == grid_.resolution;
+  const bool fresh = !valid_ || !same_map || !same_filters(filters, filters_);
+  // `changes` are every change since the last pass on this map: the last pass's viewpoints hold
+  // where none of them is near (search_due), whether or not its clusters are kept.
+  const bool continuity = same_map && changes_known && counter - map_counter_ == n_changes;
+  const bool search_all = fresh || !continuity;
   valid_ = true;
   map_ = &map;
   grid_ = g;
@@ -398,7 +429,7 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
     stats_.full = true;
   }
   std::memset(search_marks_, 0, kSearchMarkBits / 8);
-  if (!search_all)
+  if (continuity)
     for (std::size_t i = 0; i < n_changes; ++i) {
       const VoxelChange& c = changes[i];
       if (!g.in_bounds(c.x, c.y, c.z)) continue;
@@ -627,11 +658,19 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
   // pass, or a map change may have moved it.
   for (const std::uint32_t i : pick_) {
     Candidate& k = candidates_[i];
-    if (!k.shaped) shape(map, k);
-    if (k.searched + 1 != pass_ || search_all || search_due(map, k)) {
-      k.c.has_viewpoint = map.nearest_xi(k.c.mc, limits_.viewpoint_search_radius, true, &k.c.viewpoint);
-      ++stats_.viewpoint_searches;
+    const bool moved = !continuity || search_due(map, k);
+    if (k.searched + 1 != pass_ || search_all || moved) {
+      const Memo* m = moved ? nullptr : memo_find(k.mc_index);
+      if (m) {
+        k.c.has_viewpoint = m->has_viewpoint;
+        k.c.viewpoint = m->viewpoint;
+        ++stats_.viewpoints_reused;
+      } else {
+        k.c.has_viewpoint = map.nearest_xi(k.c.mc, limits_.viewpoint_search_radius, true, &k.c.viewpoint);
+        ++stats_.viewpoint_searches;
+      }
     }
+    memo_put(k.mc_index, k.c.has_viewpoint, k.c.viewpoint);
     k.searched = pass_;
     if (!k.c.has_viewpoint) ++stats_.without_viewpoint;
     clusters_.push_back(k.c);

@@ -93,7 +93,7 @@ void GlobalPlanner::reset(const Vec3& home, const FrontierFilters& filters) {
   home_ = home;
   filters_ = filters;
   roadmap_.reset(home);
-  frontier_.invalidate();
+  frontier_.reset();
   prev_order_ids_.clear();
   prev_goal_id_ = -1;
   goal_switches_ = 0;

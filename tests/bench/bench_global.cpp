@@ -60,7 +60,7 @@ struct Subject {
   std::uint64_t sum_clusters = 0, sum_nodes = 0, sum_kicks = 0, sum_inserted = 0, sum_frontier = 0, measured = 0;
   double sum_tour = 0.0;
   std::uint64_t sum_blocks = 0, sum_components = 0, sum_splits = 0, sum_small = 0, sum_dropped = 0, vis0 = 0, vis1 = 0;
-  std::uint64_t sum_kept = 0, sum_reclustered = 0, sum_searches = 0, sum_no_vp = 0;
+  std::uint64_t sum_kept = 0, sum_reclustered = 0, sum_searches = 0, sum_reused = 0, sum_no_vp = 0;
 
   static void on_mark(void* ctx, int phase) {
     auto* s = static_cast<Subject*>(ctx);
@@ -121,6 +121,7 @@ struct Subject {
       sum_kept += fs.kept;
       sum_reclustered += fs.reclustered;
       sum_searches += fs.viewpoint_searches;
+      sum_reused += fs.viewpoints_reused;
       sum_no_vp += fs.without_viewpoint;
       if (measured == 0) vis0 = gp->roadmap().stats().visibility_checks;
       vis1 = gp->roadmap().stats().visibility_checks;
@@ -145,9 +146,9 @@ struct Subject {
                 static_cast<double>(sum_splits) / m, static_cast<double>(sum_small) / m,
                 static_cast<double>(sum_dropped) / m, static_cast<double>(vis1 - vis0) / m);
     std::printf("  per cycle: clusters kept from the last cycle %.1f, voxels clustered afresh %.0f, "
-                "viewpoint searches %.1f, clusters without a viewpoint %.1f\n",
+                "viewpoint searches %.1f (%.1f reused from the last cycle), clusters without a viewpoint %.1f\n",
                 static_cast<double>(sum_kept) / m, static_cast<double>(sum_reclustered) / m,
-                static_cast<double>(sum_searches) / m, static_cast<double>(sum_no_vp) / m);
+                static_cast<double>(sum_searches) / m, static_cast<double>(sum_reused) / m, static_cast<double>(sum_no_vp) / m);
   }
 };
 

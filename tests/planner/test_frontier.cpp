@@ -381,3 +381,42 @@ TEST(Frontier, ClustersAreExactlyThe26ConnectedComponents) {
     EXPECT_EQ(marked_count(f.map), 0u);
   }
 }
+
+TEST(Frontier, ClusteringAfreshReusesTheLastPassViewpointsWithTheSameResult) {
+  // What the global planner does every cycle (invalidate, then a pass told the changes): clusters
+  // found again with the same m_c away from the changes take their viewpoint from the last pass.
+  // A twin that forgets everything (reset) and searches every viewpoint must return the same.
+  const MapLimits l = tape::test::box_limits(24, 12, 6, 0.25, 0.5);
+  MapFixture a(l);
+  Frontiers memo, plain;
+  FrontierFilters filters;
+  Reveal ra(a.map.grid());
+  std::size_t reused = 0, searched = 0;
+  for (int s = 0; s <= 60; ++s) {
+    const Vec3 drone(2.5 + 0.3 * s, 6 + 2.0 * std::sin(0.2 * s), 3);
+    const std::vector<VoxelChange> ca = ra.step(drone, 3.5);
+    a.map.apply(ca.data(), ca.size(), ca.size());
+    memo.fp.invalidate();
+    const FrontierStats& sm = memo.fp.process(a.map, filters, ca);
+    plain.fp.reset();
+    const FrontierStats& sp = plain.fp.process(a.map, filters, ca);
+    SCOPED_TRACE(s);
+    EXPECT_EQ(sp.viewpoints_reused, 0u);
+    EXPECT_EQ(sm.viewpoint_searches + sm.viewpoints_reused, sp.viewpoint_searches);
+    reused += sm.viewpoints_reused;
+    searched += sm.viewpoint_searches;
+    ASSERT_EQ(memo.fp.clusters().size(), plain.fp.clusters().size());
+    for (std::size_t k = 0; k < memo.fp.clusters().size(); ++k) {
+      const Cluster &x = memo.fp.clusters()[k], &y = plain.fp.clusters()[k];
+      ASSERT_TRUE(x.first == y.first && x.count == y.count && x.mc == y.mc);
+      EXPECT_EQ(x.has_viewpoint, y.has_viewpoint);
+      EXPECT_EQ(x.viewpoint, y.viewpoint) << "cluster " << k;
+    }
+    expect_valid_clusters(memo.fp, a.map);
+  }
+  EXPECT_GT(reused, searched / 4) << "most clusters away from the scan are found again";
+  // Changes the pass is not told about: nothing is reused.
+  a.map.set(1, 1, 1, Occupancy::kOccupied);
+  memo.fp.invalidate();
+  EXPECT_EQ(memo.fp.process(a.map, filters, {}).viewpoints_reused, 0u);
+}

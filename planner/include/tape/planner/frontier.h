@@ -109,6 +109,7 @@ struct FrontierStats {
   std::uint32_t kept = 0;             // clusters carried over unchanged from the last pass
   std::uint32_t reclustered = 0;      // frontier voxels clustered afresh in this pass
   std::uint32_t viewpoint_searches = 0;
+  std::uint32_t viewpoints_reused = 0; // from the last pass, same m_c, no map change near it
   bool full = false;                  // everything clustered afresh (see the file comment)
 };
 
@@ -125,8 +126,16 @@ class FrontierProcessor {
   const FrontierStats& process(PlannerMap& map, const FrontierFilters& filters);
   const FrontierStats& process(PlannerMap& map, const FrontierFilters& filters,
                                std::span<const VoxelChange> changes);
-  // The next pass clusters everything afresh (a new mission).
+  // The next pass clusters everything afresh (what the global planner does every cycle unless
+  // GlobalConfig::incremental_clusters). The viewpoints found in the last pass stay known: a
+  // cluster found again with the same m_c and no map change within its search's reach takes its
+  // viewpoint without a search (the same result).
   void invalidate() { valid_ = false; }
+  // A new mission: nothing of the last pass is used again.
+  void reset() {
+    valid_ = false;
+    map_ = nullptr;
+  }
 
   std::span<const Cluster> clusters() const { return clusters_.span(); }
   std::span<const FrontierVoxel> voxels(const Cluster& c) const {
@@ -140,7 +149,7 @@ class FrontierProcessor {
   struct Candidate {
     Cluster c;
     std::int16_t lo[3], hi[3];      // voxel bounds
-    bool shaped;                    // c.centroid, c.mc and c.box computed
+    std::uint32_t mc_index;         // the voxel index of c.mc
     bool stale;                     // this pass: clustered afresh
     std::uint64_t searched;         // pass of the last viewpoint search, or of its last check
   };
@@ -152,7 +161,7 @@ class FrontierProcessor {
   const FrontierStats& run(PlannerMap& map, const FrontierFilters& filters, const VoxelChange* changes,
                            std::size_t n_changes, bool changes_known);
   void split_and_emit(PlannerMap& map, std::uint32_t first, std::uint32_t count);
-  void shape(PlannerMap& map, Candidate& k);
+  void shape(const GridGeometry& g, Candidate& k, const std::int64_t (&sum)[3]);
   bool stale(const PlannerMap& map, const Candidate& k) const;
   bool search_due(const PlannerMap& map, const Candidate& k) const;
   void keep_aside(std::uint32_t first, std::uint32_t count);
@@ -181,6 +190,19 @@ class FrontierProcessor {
     std::uint32_t voxel; // the first of those bits in order_
   };
   rt::BoundedVector<Flood> flood_;  // clustering's queue: at most one entry per pending voxel
+  // The viewpoints of the returned clusters by the voxel index of m_c: this pass's table and the
+  // last pass's (open addressing, linear probing, 2^k >= 2 · max_clusters slots; an entry is in a
+  // table only when its pass is that table's).
+  struct Memo {
+    std::uint64_t pass;
+    std::uint32_t key;
+    bool has_viewpoint;
+    Vec3 viewpoint;
+  };
+  Memo* memo_[2] = {nullptr, nullptr};
+  std::uint32_t memo_mask_ = 0;
+  const Memo* memo_find(std::uint32_t key) const;  // in the last pass's table
+  void memo_put(std::uint32_t key, bool has, const Vec3& vp);
   FrontierVoxel* split_tmp_ = nullptr;  // max_frontier_voxels: splitting's partition buffer
   FrontierStats stats_{};
   // What the kept state refers to.
