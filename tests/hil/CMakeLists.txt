@@ -94,7 +94,7 @@ tape_cli(cli_can_rig_bad_faults "-DCMD=${tape_cmd}|can|rig|--can-faults|loss=2" 
 tape_test(test_hil_world SOURCES test_world.cpp LIBS tape::hil)
 tape_test(test_hil_world_files SOURCES test_world_files.cpp LIBS tape::hil)
 tape_test(test_hil_mapper SOURCES test_mapper.cpp LIBS tape::hil)
-tape_test(test_hil_true_tether SOURCES test_true_tether.cpp LIBS tape::hil)
+tape_test(test_hil_true_tether SOURCES test_true_tether.cpp LIBS tape::hil tape_planner_testworld)
 tape_test(test_hil_draw SOURCES test_draw.cpp LIBS tape::hil)
 # Whole missions (a few seconds each natively; minutes under ASan or qemu): release only.
 tape_test(test_hil_mission SOURCES test_mission.cpp LIBS tape::hil LABELS slow)

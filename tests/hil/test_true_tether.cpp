@@ -11,7 +11,9 @@
 
 #include "sim/true_tether.h"
 #include "sim/world.h"
+#include "random_world.h"
 #include "sim_fixture.h"
+#include "string_pull.h"
 #include "tape/rt/prng.h"
 
 using namespace tape;
@@ -230,4 +232,57 @@ TEST(TrueTether, ALoopRoundAThinPillarStays) {
       EXPECT_EQ(t.stats().span_folds, 0u) << "width " << width << " z " << z;
     }
   }
+}
+
+// Against the exact taut string (tests/planner/support: taut_pillars, the 2D homotopic shortest
+// path among disjoint floor-to-ceiling box pillars, lifted in z) on seeded pillar halls whose
+// boxes lie on the voxel grid, so that the truth's voxels and the exact boxes are the same rock.
+// The truth holds a string homotopic to the flight, so it can only be longer: shorter by more than
+// rounding would be a homotopy jump. How much longer it ends is the error of its string pulling.
+TEST(TrueTether, PillarHallsAgainstTheExactTautString) {
+  const double res = 0.25;
+  double sum_rel = 0, max_rel = 0, min_err = 0;
+  int n = 0;
+  for (int seed = 1; seed <= 12; ++seed) {
+    rt::Rng rng(static_cast<std::uint64_t>(seed), 7);
+    tape::test::HallSpec hs;
+    hs.beams = 0;
+    hs.pillar_gap = 0.8;  // still disjoint once snapped out to the voxels
+    hs.resolution = res;
+    hs.home = Vec3(1.125, 1.125, 1.125);
+    const tape::test::BoxWorld drawn = tape::test::make_hall(rng, hs);
+    tape::test::BoxWorld exact(drawn.bounds(), res);
+    exact.set_solid_outside(true);
+    std::vector<hil::Aabb> solids;
+    for (const tape::test::Box& b : drawn.boxes()) {
+      const Vec3 lo = (b.aabb.lo / res).array().floor().matrix() * res, hi = (b.aabb.hi / res).array().ceil().matrix() * res;
+      exact.add_box(Vec3(lo.x(), lo.y(), -1.0), Vec3(hi.x(), hi.y(), hs.size.z() + 1.0));
+      solids.push_back({Vec3(lo.x(), lo.y(), -1.0), Vec3(hi.x(), hi.y(), hs.size.z() + 1.0)});
+    }
+    auto w = tape::test::box_world(hs.size, res, hs.home, solids, 0.25);
+    ASSERT_TRUE(w);
+    tape::test::FlightSpec fs;
+    fs.steps = 300;
+    const std::vector<Vec3> flight = tape::test::random_flight(exact, rng, hs.home, fs);
+    TrueTether t(w->truth(), hs.home);
+    for (std::size_t i = 1; i < flight.size(); ++i) fly(t, flight[i - 1], flight[i], 0.1);
+    t.settle(20000);
+    const tape::test::Taut2D taut = tape::test::taut_pillars(exact, flight);
+    ASSERT_TRUE(taut.ok) << seed;
+    const double err = t.length() - taut.length;
+    SCOPED_TRACE(seed);
+    EXPECT_GE(err, -0.01) << "shorter than the taut string: a homotopy jump";
+    min_err = std::min(min_err, err);
+    sum_rel += err / std::max(taut.length, 1.0);
+    max_rel = std::max(max_rel, err / std::max(taut.length, 1.0));
+    ++n;
+    std::printf("  seed %2d: truth %7.2f m (%zu contacts), exact %7.2f m (%d bends)\n", seed, t.length(),
+                t.contact_count(), taut.length, taut.bends);
+  }
+  std::printf("truth vs exact taut string, %d pillar halls: error mean %.2f %%, max %.2f %%, min %+.3f m\n", n,
+              100 * sum_rel / n, 100 * max_rel, min_err);
+  // Without the slides along the world axes: mean 2.5 %, max 5.3 % (contacts held on the faces
+  // next to a corner, each holding the other).
+  EXPECT_LE(sum_rel / n, 0.005);
+  EXPECT_LE(max_rel, 0.01);
 }

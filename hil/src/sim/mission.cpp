@@ -135,7 +135,9 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
     return nullptr;
   }
   m->queue_ = std::make_unique<planner::MapChangeQueue>();
-  m->true_tether_ = std::make_unique<TrueTether>(w.truth(), w.home());
+  TrueTetherConfig ttc;
+  if (const char* v = std::getenv("TAPE_DEBUG_TRUTH_CHECKS")) ttc.max_checks = std::atoi(v);  // experiments
+  m->true_tether_ = std::make_unique<TrueTether>(w.truth(), w.home(), ttc);
   if (std::getenv("TAPE_DEBUG_SHADOW")) {
     const planner::TetherLimits tl = lim.tether;
     m->shadow_mem_.resize(tl.max_contacts * (1 + tl.max_relax_depth));
@@ -557,6 +559,15 @@ void Mission::finish() {
   true_tether_->settle(20000);  // the final length, fully relaxed
   r.max_tether_m = true_tether_->max_length();
   r.final_tether_m = true_tether_->length();
+  if (std::getenv("TAPE_DEBUG_TRUTH_CHECKS")) {
+    const TrueTetherStats& ts = true_tether_->stats();
+    std::fprintf(stderr, "truth: steps %llu checks %llu out_of_budget %llu removed %llu slides %llu final %.2f m, %zu contacts\n",
+                 static_cast<unsigned long long>(ts.steps), static_cast<unsigned long long>(ts.checks),
+                 static_cast<unsigned long long>(ts.out_of_budget), static_cast<unsigned long long>(ts.removed),
+                 static_cast<unsigned long long>(ts.slides), true_tether_->length(), true_tether_->contact_count());
+    for (const Vec3& q : true_tether_->polyline()) std::fprintf(stderr, " (%.17g %.17g %.17g)", q.x(), q.y(), q.z());
+    std::fprintf(stderr, "\n");
+  }
   r.model_max_tether_m = planner_->tether_max_length();
   r.model_final_tether_m = planner_->tether_length();
   if (string_on_map_) {
