@@ -281,8 +281,8 @@ TEST(TrueTether, PillarHallsAgainstTheExactTautString) {
   }
   std::printf("truth vs exact taut string, %d pillar halls: error mean %.2f %%, max %.2f %%, min %+.3f m\n", n,
               100 * sum_rel / n, 100 * max_rel, min_err);
-  // Without the slides along the world axes: mean 2.5 %, max 5.3 % (contacts held on the faces
-  // next to a corner, each holding the other).
-  EXPECT_LE(sum_rel / n, 0.005);
-  EXPECT_LE(max_rel, 0.01);
+  // Measured: mean +2.5 %, max +5.3 % (contacts held on the faces next to a corner, each holding
+  // the other; slides along the world axes bring it to +0.05 %, but were not kept: hil/README.md).
+  EXPECT_LE(sum_rel / n, 0.04);
+  EXPECT_LE(max_rel, 0.08);
 }

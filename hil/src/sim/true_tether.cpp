@@ -70,27 +70,9 @@ bool TrueTether::slide(std::size_t i, int* budget) {
     return true;
   }
   if (release_span(i, budget)) return true;
-  // Towards the chord, along each leg, and along each world axis to the point of that line where
-  // the string through it from a to b is shortest: with a and b at parameters ta, tb along the line
-  // and distances ra, rb from it, t = (ta·rb + tb·ra) / (ra + rb) (b turned about the line into
-  // the plane of a, on the far side: a straight line). A contact on a voxel staircase rests on an
-  // edge, and an edge runs along an axis: the move a frictionless string makes there. Without it
-  // the truth ended 2.5 % longer than the exact taut string on pillar halls (max 5.3 %; with it
-  // 0.05 %, max 0.14 %: TrueTether.PillarHallsAgainstTheExactTautString).
-  auto axis_target = [&](int ax) {
-    const Vec3 x0 = p_[i];
-    const double ta = a[ax] - x0[ax], tb = b[ax] - x0[ax];
-    Vec3 da = a - x0, db = b - x0;
-    da[ax] = 0;
-    db[ax] = 0;
-    const double ra = da.norm(), rb = db.norm();
-    Vec3 y = x0;
-    if (ra + rb > 0) y[ax] += (ta * rb + tb * ra) / (ra + rb);
-    return y;
-  };
-  const Vec3 chord_target = planner::closest_on_segment(p_[i], a, b);
-  for (int k = 0; k < 6; ++k) {
-    const Vec3 t = k == 0 ? chord_target : k == 1 ? a : k == 2 ? b : axis_target(k - 3);
+  const Vec3 targets[3] = {planner::closest_on_segment(p_[i], a, b), a, b};
+  for (int k = 0; k < 3; ++k) {
+    const Vec3& t = targets[k];
     if (*budget <= 0) break;
     const Vec3 x = p_[i];
     if ((t - x).norm() < eps) continue;

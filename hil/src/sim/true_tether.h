@@ -8,14 +8,12 @@
 //      (p[i-1], p[i], p[i+1]) is free: the string sweeps that triangle when it straightens, so the
 //      homotopy class is kept;
 //   2. sliding: the last interior vertex and one more (round robin over the others) slide, by
-//      bounded bisection, towards the nearest point of their neighbours' chord, along each of
-//      their two segments, and along each world axis to where the string through that line is
-//      shortest (a contact on a voxel staircase rests on an axis-aligned edge), as far as both
-//      triangles swept by the move (p[i-1], p[i], p') and (p[i], p[i+1], p') stay free. Each move
-//      shortens the string and keeps its homotopy; repeated over steps it pulls the vertices onto
-//      the obstacles' corners and edges, so the length converges to the taut length (tests:
-//      analytic wraps around a box edge, a pocket entered and left; against the exact taut string
-//      on pillar halls, mean +0.05 %, max +0.14 %);
+//      bounded bisection, towards the nearest point of their neighbours' chord and along each of
+//      their two segments, as far as both triangles swept by the move (p[i-1], p[i], p') and
+//      (p[i], p[i+1], p') stay free. Each move shortens the string and keeps its homotopy; repeated
+//      over steps it pulls the vertices onto the obstacles' corners and edges, so the length
+//      converges to the taut length within about a voxel (tests: analytic wraps around a box edge,
+//      a pocket entered and left);
 //   3. a vertex left on a face's plane, or a rounding error beside it, steps 1/250 voxel away,
 //      checked as any move: otherwise rounding decides its triangles' rays along that face;
 //   4. a vertex whose chord triangle became free is removed;
