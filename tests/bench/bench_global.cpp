@@ -12,6 +12,8 @@
 //   casting them costs ~7× the cycles themselves: they are written to FILE on the first run (for
 //   these cycles and resolution) and read back from it afterwards.
 // --incremental: the current defaults with GlobalConfig::incremental_clusters on.
+// --tsp-kicks N, --warm-kicks N: the current defaults with GlobalConfig::tsp_kicks / tsp_warm_kicks
+//   set (the TSP's work budget against the tour length, "tour mean").
 // --compare: a second map and planner with the previous defaults (GlobalConfig::legacy()) fly the
 //   same scans in the same run, the two cycles alternating which goes first, so the ratio of the
 //   two is measured under the same machine load. Prints both tables and the ratios.
@@ -244,6 +246,10 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--scans") && i + 1 < argc) {
       scans_path = argv[++i];
+    } else if (!std::strcmp(argv[i], "--tsp-kicks") && i + 1 < argc) {
+      current.tsp_kicks = std::atoi(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--warm-kicks") && i + 1 < argc) {
+      current.tsp_warm_kicks = std::atoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--compare")) {
       compare = true;
     } else if (!std::strcmp(argv[i], "--incremental")) {
@@ -255,7 +261,7 @@ int main(int argc, char** argv) {
       res = std::atof(argv[i]);
       ++positional;
     } else {
-      std::fprintf(stderr, "usage: bench_global [cycles] [resolution] [--scans FILE] [--compare] [--incremental]\n");
+      std::fprintf(stderr, "usage: bench_global [cycles] [resolution] [--scans FILE] [--compare] [--incremental] [--tsp-kicks N] [--warm-kicks N]\n");
       return 2;
     }
   }
