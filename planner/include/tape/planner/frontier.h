@@ -25,9 +25,13 @@
 // word steps to cluster them (the map keeps the frontier flags as per-block bit masks of 8 × 8
 // voxels a word: extraction visits set bits only, and clustering floods whole words, each reaching
 // its 26 neighbour words with a few shifts and ANDs); O(voxels · depth) to split the large ones (one
-// pass per level of cuts, without branches); plus O((radius / res)³) per viewpoint searched.
+// pass per level of cuts, without branches); plus O((radius / res)³) per viewpoint searched. A
+// cluster whose m_c was a returned cluster's m_c in the last pass, with no map change within reach
+// of its search, takes that viewpoint instead: O(1) (a table look-up; with clustering afresh the
+// same clusters come back, so on bench_global 145 of 252 searches a cycle are saved).
 // Memory: 64 bytes per frontier voxel of capacity, 164 bytes per candidate
-// cluster of capacity (max_frontier_voxels / min_cluster_voxels), 40 kB of change marks.
+// cluster of capacity (max_frontier_voxels / min_cluster_voxels), 40 kB of change marks, and
+// two viewpoint tables of 40-byte slots (the next power of two ≥ 2 · max_clusters each: 40 KiB).
 // The frontier set is global and persistent in the map, so clusters exist whether or not the drone
 // moves (FUEL's "no clusters when the drone is still").
 #pragma once
