@@ -71,7 +71,7 @@ void PlannerMap::plan(rt::MemoryPlan& plan, const MapLimits& l) {
   const std::size_t blocks = static_cast<std::size_t>(((d.nx + 7) >> 3) * ((d.ny + 7) >> 3)) *
                              static_cast<std::size_t>((d.nz + 7) >> 3);
   plan.add<std::uint8_t>("map.cells", n);
-  plan.add<std::uint16_t>("map.ball_counts", n);
+  plan.add<std::uint16_t>("map.ball_counts", blocks * 512);  // by 8³ block (count_index())
   plan.add<std::uint16_t>("map.block_frontiers", blocks);
   plan.add<std::uint32_t>("map.block_slot", blocks);
   plan.add<std::uint32_t>("map.active_blocks", blocks);
@@ -97,7 +97,7 @@ bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
   const std::size_t n = grid_.voxel_count();
   const std::size_t blocks = static_cast<std::size_t>(bnx_ * bny_) * static_cast<std::size_t>(bnz_);
   cell_ = carver.take<std::uint8_t>("map.cells", n);
-  blocked_ = carver.take<std::uint16_t>("map.ball_counts", n);
+  blocked_ = carver.take<std::uint16_t>("map.ball_counts", blocks * 512);
   block_frontiers_ = carver.take<std::uint16_t>("map.block_frontiers", blocks);
   block_slot_ = carver.take<std::uint32_t>("map.block_slot", blocks);
   std::uint32_t* active = carver.take<std::uint32_t>("map.active_blocks", blocks);
@@ -119,7 +119,6 @@ bool PlannerMap::init(rt::Carver& carver, const MapLimits& l) {
           ball_[ball_n_][0] = static_cast<std::int16_t>(x);
           ball_[ball_n_][1] = static_cast<std::int16_t>(y);
           ball_[ball_n_][2] = static_cast<std::int16_t>(z);
-          ball_linear_[ball_n_] = x + d.nx * (y + d.ny * z);
           ++ball_n_;
         }
   reset();
@@ -131,7 +130,7 @@ void PlannerMap::reset() {
   const std::size_t blocks = static_cast<std::size_t>(bnx_ * bny_) * static_cast<std::size_t>(bnz_);
   // Everything starts unknown: every ball is full of non-free voxels.
   std::memset(cell_, 0, n);
-  for (std::size_t i = 0; i < n; ++i) blocked_[i] = static_cast<std::uint16_t>(ball_n_);
+  for (std::size_t i = 0; i < blocks * 512; ++i) blocked_[i] = static_cast<std::uint16_t>(ball_n_);
   for (std::size_t b = 0; b < blocks; ++b) {
     block_slot_[b] = UINT32_MAX;
     block_count_[0][b] = 0;
@@ -236,16 +235,15 @@ void PlannerMap::change_blocked_count(int x, int y, int z, int delta) {
   const int r = ball_r_;
   if (x >= r && y >= r && z >= r && x < grid_.nx - r && y < grid_.ny - r && z < grid_.nz - r) {
     // Interior: the whole ball is inside V, no bounds checks.
-    const std::int64_t base = grid_.index(x, y, z);
     if (delta < 0) {
       for (int k = 0; k < ball_n_; ++k) {
-        const auto j = static_cast<std::uint32_t>(base + ball_linear_[k]);
-        if (--blocked_[j] == 0) xi_changed(x + ball_[k][0], y + ball_[k][1], z + ball_[k][2], j, true);
+        const int ax = x + ball_[k][0], ay = y + ball_[k][1], az = z + ball_[k][2];
+        if (--blocked_[count_index(ax, ay, az)] == 0) xi_changed(ax, ay, az, grid_.index(ax, ay, az), true);
       }
     } else {
       for (int k = 0; k < ball_n_; ++k) {
-        const auto j = static_cast<std::uint32_t>(base + ball_linear_[k]);
-        if (blocked_[j]++ == 0) xi_changed(x + ball_[k][0], y + ball_[k][1], z + ball_[k][2], j, false);
+        const int ax = x + ball_[k][0], ay = y + ball_[k][1], az = z + ball_[k][2];
+        if (blocked_[count_index(ax, ay, az)]++ == 0) xi_changed(ax, ay, az, grid_.index(ax, ay, az), false);
       }
     }
     return;
@@ -253,11 +251,11 @@ void PlannerMap::change_blocked_count(int x, int y, int z, int delta) {
   for (int k = 0; k < ball_n_; ++k) {
     const int ax = x + ball_[k][0], ay = y + ball_[k][1], az = z + ball_[k][2];
     if (!grid_.in_bounds(ax, ay, az)) continue;
-    const std::uint32_t j = grid_.index(ax, ay, az);
-    const int c = blocked_[j] + delta;
-    blocked_[j] = static_cast<std::uint16_t>(c);
-    if (delta < 0 && c == 0) xi_changed(ax, ay, az, j, true);
-    if (delta > 0 && c == 1) xi_changed(ax, ay, az, j, false);
+    std::uint16_t& b = blocked_[count_index(ax, ay, az)];
+    const int c = b + delta;
+    b = static_cast<std::uint16_t>(c);
+    if (delta < 0 && c == 0) xi_changed(ax, ay, az, grid_.index(ax, ay, az), true);
+    if (delta > 0 && c == 1) xi_changed(ax, ay, az, grid_.index(ax, ay, az), false);
   }
 }
 

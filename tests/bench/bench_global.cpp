@@ -14,6 +14,9 @@
 // --incremental: the current defaults with GlobalConfig::incremental_clusters on.
 // --tsp-kicks N, --warm-kicks N: the current defaults with GlobalConfig::tsp_kicks / tsp_warm_kicks
 //   set (the TSP's work budget against the tour length, "tour mean").
+// --hysteresis M: GlobalConfig::goal_hysteresis (0: off, no second TSP solve for the last goal).
+// --dump FILE: one CSV row per cycle of the current defaults: changes, CPU µs of the cycle and of
+//   each phase, clusters, TSP kicks (which cycles make the p99).
 // --compare: a second map and planner with the previous defaults (GlobalConfig::legacy()) fly the
 //   same scans in the same run, the two cycles alternating which goes first, so the ratio of the
 //   two is measured under the same machine load. Prints both tables and the ratios.
@@ -58,6 +61,7 @@ struct Subject {
   rt::MemoryBlock block;
   rt::TaskStats wall, cpu;
   rt::Nanos last_wall = 0, last_cpu = 0;
+  rt::Nanos phase_cpu[4] = {};  // this cycle's, for --dump
   std::uint32_t min_clusters = UINT32_MAX, max_clusters = 0;
   std::uint64_t sum_clusters = 0, sum_nodes = 0, sum_kicks = 0, sum_inserted = 0, sum_frontier = 0, measured = 0;
   double sum_tour = 0.0;
@@ -69,6 +73,7 @@ struct Subject {
     const rt::Nanos w = rt::monotonic_now(), c = thread_cpu_now();
     s->wall.record_phase(phase, w - s->last_wall);
     s->cpu.record_phase(phase, c - s->last_cpu);
+    if (phase >= 0 && phase < 4) s->phase_cpu[phase] = c - s->last_cpu;
     s->last_wall = w;
     s->last_cpu = c;
   }
@@ -97,7 +102,8 @@ struct Subject {
     return true;
   }
 
-  void run(const Vec3& drone, const std::vector<VoxelChange>& changes, bool measure) {
+  void run(const Vec3& drone, const std::vector<VoxelChange>& changes, bool measure, std::FILE* dump = nullptr,
+           int index = 0) {
     gp->observe_drone(*map, drone);
     last_wall = rt::monotonic_now();
     last_cpu = thread_cpu_now();
@@ -105,6 +111,10 @@ struct Subject {
     const GlobalOutput& out = gp->cycle(*map, drone, changes, changes.size(), rt::PhaseProbe{&Subject::on_mark, this});
     wall.record_cycle(0, rt::monotonic_now() - w0);
     cpu.record_cycle(0, thread_cpu_now() - c0);
+    if (dump)
+      std::fprintf(dump, "%d,%zu,%.1f,%.1f,%.1f,%.1f,%.1f,%u,%d\n", index, changes.size(),
+                   static_cast<double>(thread_cpu_now() - c0) / 1e3, phase_cpu[0] / 1e3, phase_cpu[1] / 1e3,
+                   phase_cpu[2] / 1e3, phase_cpu[3] / 1e3, out.clusters, out.tsp.kicks);
     if (measure) {
       min_clusters = std::min(min_clusters, out.clusters);
       max_clusters = std::max(max_clusters, out.clusters);
@@ -240,6 +250,7 @@ int main(int argc, char** argv) {
   int cycles = 1000;
   double res = 0.25;
   const char* scans_path = nullptr;
+  const char* dump_path = nullptr;
   bool compare = false;
   GlobalConfig current;
   int positional = 0;
@@ -250,6 +261,10 @@ int main(int argc, char** argv) {
       current.tsp_kicks = std::atoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--warm-kicks") && i + 1 < argc) {
       current.tsp_warm_kicks = std::atoi(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--hysteresis") && i + 1 < argc) {
+      current.goal_hysteresis = std::atof(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--dump") && i + 1 < argc) {
+      dump_path = argv[++i];
     } else if (!std::strcmp(argv[i], "--compare")) {
       compare = true;
     } else if (!std::strcmp(argv[i], "--incremental")) {
@@ -261,7 +276,7 @@ int main(int argc, char** argv) {
       res = std::atof(argv[i]);
       ++positional;
     } else {
-      std::fprintf(stderr, "usage: bench_global [cycles] [resolution] [--scans FILE] [--compare] [--incremental] [--tsp-kicks N] [--warm-kicks N]\n");
+      std::fprintf(stderr, "usage: bench_global [cycles] [resolution] [--scans FILE] [--compare] [--incremental] [--tsp-kicks N] [--warm-kicks N] [--hysteresis M] [--dump FILE]\n");
       return 2;
     }
   }
@@ -288,6 +303,15 @@ int main(int argc, char** argv) {
     if (scans_path) save_scans(scans_path, cycles, res, scans);
   }
 
+  std::FILE* dump = nullptr;
+  if (dump_path) {
+    dump = std::fopen(dump_path, "w");
+    if (!dump) {
+      std::fprintf(stderr, "bench_global: %s: cannot write\n", dump_path);
+      return 2;
+    }
+    std::fprintf(dump, "cycle,changes,cpu_us,map_us,frontier_us,costs_us,tsp_us,clusters,kicks\n");
+  }
   std::vector<VoxelChange> changes;
   std::size_t at = 0;
   for (int c = 0; c < cycles; ++c) {
@@ -301,9 +325,10 @@ int main(int argc, char** argv) {
     }
     const bool measure = c >= cycles / 10;
     if (compare && (c & 1)) old.run(drone, changes, measure);
-    now.run(drone, changes, measure);
+    now.run(drone, changes, measure, dump, c);
     if (compare && !(c & 1)) old.run(drone, changes, measure);
   }
+  if (dump) std::fclose(dump);
   now.print();
   if (compare) {
     old.print();

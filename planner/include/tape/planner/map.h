@@ -17,8 +17,8 @@
 // O(length / resolution) and skip 8³ blocks that are wholly free in the view in one step;
 // triangle checks are a fan of segments, O(area / resolution²).
 //
-// Memory: 3 bytes per voxel (state byte + 16-bit ball count) + 146 bytes per 8³ block (counts,
-// and the frontier and scratch bits), carved from the memory plan. A 100 × 60 × 40 m volume at
+// Memory: 3 bytes per voxel (state byte + 16-bit ball count, the counts padded to whole 8³ blocks)
+// + 146 bytes per 8³ block (counts, and the frontier and scratch bits), carved from the memory plan. A 100 × 60 × 40 m volume at
 // 0.25 m is 15.4 M voxels: 50 MB.
 #pragma once
 
@@ -211,7 +211,15 @@ class PlannerMap {
   MapLimits limits_{};
   GridGeometry grid_{};
   std::uint8_t* cell_ = nullptr;
-  std::uint16_t* blocked_ = nullptr;  // non-free voxels (or outside V) in the robot ball
+  // Non-free voxels (or outside V) in each voxel's robot ball, stored by 8³ block (512 counts, a
+  // block's voxels in z, y, x order; 1 KiB): a change's ball touches the cache lines of a few
+  // blocks, mostly the same ones as the last change's (its neighbour along a ray or in index
+  // order). In the map's linear order the ball's rows were 25 cache lines nx · 2 bytes apart, its
+  // layers nx · ny · 2 bytes apart: bench_global's map phase is 8 % faster so (p50 1.20 -> 1.10 ms).
+  std::uint16_t* blocked_ = nullptr;
+  std::uint32_t count_index(int x, int y, int z) const {
+    return block_of(x, y, z) << 9 | static_cast<std::uint32_t>((z & 7) << 6 | (y & 7) << 3 | (x & 7));
+  }
   std::uint16_t* block_frontiers_ = nullptr;
   // Per 8³ block: voxels inside V, free voxels, Ξ^E voxels. A block whose free (Ξ^E) count equals
   // its size is skipped whole by the segment walks of the obstacle (Ξ^E) view.
@@ -223,7 +231,6 @@ class PlannerMap {
   rt::BoundedVector<std::uint32_t> active_blocks_;
   int bnx_ = 0, bny_ = 0, bnz_ = 0;
   std::int16_t ball_[kMaxBallOffsets][3]{};
-  std::int32_t ball_linear_[kMaxBallOffsets]{};  // the same offsets as index deltas
   int ball_n_ = 0;
   int ball_r_ = 0;
   MapStats stats_{};
