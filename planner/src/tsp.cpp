@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "tape/rt/assert.h"
 #include "tape/rt/prng.h"
@@ -280,8 +281,27 @@ class Engine {
 
 template <typename T>
 bool Engine<T>::build_neighbours() {
+  // First the check that every cost is finite and symmetric, or the gains below would be wrong
+  // and the search could cycle until the work cap. By 16 × 16 tiles: the transposed reads of a
+  // tile stay in cache (read down whole columns they cost as much as the row scans, ~6 % of
+  // bench_global's cycle for two solves).
+  constexpr int kTile = 16;
+  const T big = std::numeric_limits<T>::max();
+  for (int bi = 0; bi < n_; bi += kTile)
+    for (int bj = 0; bj <= bi; bj += kTile) {
+      bool ok = true;
+      const int ei = std::min(bi + kTile, n_), ej = std::min(bj + kTile, n_);
+      for (int i = bi; i < ei; ++i) {
+        const T* row = cost_ + static_cast<std::ptrdiff_t>(i) * n_;
+        for (int j = bj; j < std::min(ej, i); ++j) {
+          const T d = row[j];
+          ok &= (d == cost_[static_cast<std::ptrdiff_t>(j) * n_ + i]) & (std::abs(d) <= big);  // NaN fails both
+        }
+      }
+      if (!ok) return false;
+    }
   // For each node the k cheapest others, by (cost, index): insertion into a sorted list, O(n²)
-  // reads plus O(k) per insertion. Also the check that every cost is finite and symmetric.
+  // reads plus O(k) per insertion.
   for (int i = 0; i < n_; ++i) {
     std::int32_t* nb = st_.neigh + static_cast<std::ptrdiff_t>(i) * k_;
     double* nc = ncost_ + static_cast<std::ptrdiff_t>(i) * k_;
@@ -289,9 +309,6 @@ bool Engine<T>::build_neighbours() {
     for (int j = 0; j < n_; ++j) {
       if (j == i) continue;
       const double d = c(i, j);
-      // Finite and symmetric, or the gains below would be wrong and the search could cycle until
-      // the work cap. The transposed read costs about as much as the row scan itself.
-      if (!std::isfinite(d) || (j < i && d != c(j, i))) return false;
       if (size == k_ && !(d < nc[k_ - 1])) continue;
       int p = size < k_ ? size++ : k_ - 1;
       while (p > 0 && d < nc[p - 1]) {
