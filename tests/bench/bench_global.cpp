@@ -1,5 +1,6 @@
 // Global-cycle latency on a stope-sized volume (100 × 60 × 40 m at 0.25 m: 15.4 M voxels):
 //   build/release/tests/bench/bench_global [cycles] [resolution] [--scans FILE] [--compare] [--incremental]
+//     [--tsp-kicks N] [--warm-kicks N] [--hysteresis M] [--dump FILE]
 // A cavity (an ellipsoid with pillars in rock) is revealed around a drone that flies a loop
 // through it by an omnidirectional LiDAR (1° rays, 15 m, stopped by rock), one scan per cycle as
 // if scans arrived at 10 Hz; every cycle applies that cycle's map changes and runs the whole

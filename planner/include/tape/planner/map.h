@@ -215,7 +215,7 @@ class PlannerMap {
   // block's voxels in z, y, x order; 1 KiB): a change's ball touches the cache lines of a few
   // blocks, mostly the same ones as the last change's (its neighbour along a ray or in index
   // order). In the map's linear order the ball's rows were 25 cache lines nx · 2 bytes apart, its
-  // layers nx · ny · 2 bytes apart: bench_global's map phase is 8 % faster so (p50 1.20 -> 1.10 ms).
+  // layers nx · ny · 2 bytes apart: bench_global's map phase p50 is 11-21 % lower so (planner/README.md).
   std::uint16_t* blocked_ = nullptr;
   std::uint32_t count_index(int x, int y, int z) const {
     return block_of(x, y, z) << 9 | static_cast<std::uint32_t>((z & 7) << 6 | (y & 7) << 3 | (x & 7));
