@@ -113,7 +113,6 @@ void FrontierProcessor::memo_put(std::uint32_t key, bool has, const Vec3& vp) {
 }
 
 void FrontierProcessor::plan(rt::MemoryPlan& plan, const FrontierLimits& l) {
-  plan.add<FrontierVoxel>("frontier.collected", l.max_frontier_voxels);
   plan.add<FrontierVoxel>("frontier.order", l.max_frontier_voxels);
   plan.add<FrontierVoxel>("frontier.rest", l.max_frontier_voxels);
   plan.add<Cluster>("frontier.clusters", l.max_clusters);
@@ -132,7 +131,6 @@ void FrontierProcessor::plan(rt::MemoryPlan& plan, const FrontierLimits& l) {
 bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
   limits_ = l;
   const std::size_t ncand = l.max_frontier_voxels / std::max<std::size_t>(1, l.min_cluster_voxels) + 1;
-  auto* col = carver.take<FrontierVoxel>("frontier.collected", l.max_frontier_voxels);
   auto* ord = carver.take<FrontierVoxel>("frontier.order", l.max_frontier_voxels);
   auto* rst = carver.take<FrontierVoxel>("frontier.rest", l.max_frontier_voxels);
   auto* cl = carver.take<Cluster>("frontier.clusters", l.max_clusters);
@@ -150,7 +148,6 @@ bool FrontierProcessor::init(rt::Carver& carver, const FrontierLimits& l) {
   memo_[0] = memo;
   memo_[1] = memo + slots;
   memo_mask_ = static_cast<std::uint32_t>(slots - 1);
-  collected_.init(col, l.max_frontier_voxels);
   order_.init(ord, l.max_frontier_voxels);
   rest_.init(rst, l.max_frontier_voxels);
   clusters_.init(cl, l.max_clusters);
@@ -403,7 +400,6 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
   stats_ = FrontierStats{};
   ++pass_;
   clusters_.clear();
-  collected_.clear();
 
   // 0. What the kept state may be reused for. The map's counters say whether `changes` are all of
   // them (every set() counts one applied or ignored change).
@@ -526,6 +522,8 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
   // visited, and in them only the set bits (same order as a z, y, x scan of the block). Filtered
   // voxels and those beyond capacity leave the pending set (the filtered ones are remembered).
   const std::size_t room = order_.capacity() - kept_voxels;
+  std::size_t collected = 0;
+  const bool filtering = filters.entrance.enabled || !filters.no_go.empty();
   for (std::size_t k = 0; k < map.frontier_block_count(); ++k) {
     const std::uint32_t b = map.frontier_block(k);
     int lo[3], hi[3];
@@ -537,22 +535,24 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
         const int bit = __builtin_ctzll(w);
         w &= w - 1;
         const int x = lo[0] + (bit & 7), y = lo[1] + (bit >> 3), z = lo[2] + lz;
-        const FrontierVoxel v{g.index(x, y, z), static_cast<std::int16_t>(x), static_cast<std::int16_t>(y),
-                              static_cast<std::int16_t>(z)};
-        if (filters.filtered(g.center(x, y, z))) {
+        if (filtering && filters.filtered(g.center(x, y, z))) {
           ++stats_.filtered;
+          const FrontierVoxel v{g.index(x, y, z), static_cast<std::int16_t>(x), static_cast<std::int16_t>(y),
+                                static_cast<std::int16_t>(z)};
           if (!rest_.push_back(v)) ++stats_.overflowed;
           pw &= ~(std::uint64_t{1} << bit);
           continue;
         }
-        if (collected_.size() >= room || !collected_.push_back(v)) {
+        if (collected >= room) {
           ++stats_.overflowed;
           pw &= ~(std::uint64_t{1} << bit);
+        } else {
+          ++collected;
         }
       }
     }
   }
-  stats_.reclustered = static_cast<std::uint32_t>(collected_.size());
+  stats_.reclustered = static_cast<std::uint32_t>(collected);
   stats_.frontier_voxels = kept_voxels + stats_.reclustered;
 
   // 4. Cluster: 26-connected components among the pending voxels, by flooding whole mask words:
@@ -571,9 +571,8 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
   auto xdil = [](std::uint64_t m) { return m | ((m << 1) & ~kCol0) | ((m >> 1) & ~kCol7); };
   auto ydil = [](std::uint64_t m) { return m | (m << 8) | (m >> 8); };
   // join(): the voxels of `bits` in word `wi` (block bx, by; voxel layer z) leave the pending set
-  // and are appended to order_; take() also queues them. Neither can overflow: the pending voxels
-  // are all in collected_, which fits in what the kept voxels leave of order_, and every queue
-  // entry holds at least one of them.
+  // and are appended to order_; take() also queues them. Neither can overflow: step 3 left at
+  // most what the kept voxels leave of order_ pending, and every queue entry holds at least one.
   auto join = [&](std::ptrdiff_t wi, std::uint64_t bits, int bx, int by, int z) {
     pend[wi] &= ~bits;
     const int x0 = bx << 3, y0 = by << 3;
@@ -589,56 +588,66 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
     flood_.push_back({bits, static_cast<std::uint32_t>(wi), static_cast<std::uint32_t>(order_.size())});
     join(wi, bits, bx, by, z);
   };
-  for (const FrontierVoxel& seed : collected_) {
-    const std::size_t sw = word_at(seed.x, seed.y, seed.z);
-    if (!(pend[sw] & bit_of(seed.x, seed.y))) continue;
-    const auto first = static_cast<std::uint32_t>(order_.size());
-    flood_.clear();
-    take(static_cast<std::ptrdiff_t>(sw), bit_of(seed.x, seed.y), seed.x >> 3, seed.y >> 3, seed.z);
-    for (std::size_t head = 0; head < flood_.size(); ++head) {
-      const Flood e = flood_[head];
-      const FrontierVoxel& v0 = order_[e.voxel];  // its block's coordinates, without dividing
-      const int lz = v0.z & 7, bx = v0.x >> 3, by = v0.y >> 3, bz = v0.z >> 3;
-      std::uint64_t m = e.mask;
-      for (std::uint64_t grown = m;;) {
-        const std::uint64_t d = ydil(xdil(grown)) & pend[e.word];
-        if (!d) break;
-        join(e.word, d, bx, by, (bz << 3) + lz);  // not queued: its bits spread with m
-        m |= d;
-        grown = d;
-      }
-      // The in-plane dilation of m towards the blocks at dx, dy = -1, 0, +1 (x = 0 ↔ 7 and row
-      // 0 ↔ 7 across a boundary): the same for the three layers, so it is listed once.
-      struct Reach {
-        std::ptrdiff_t offset;  // in words, within the layer
-        std::uint64_t mask;
-        int dx, dy;
-      };
-      Reach reach[9];
-      int nreach = 0;
-      const std::uint64_t xs[3] = {bx > 0 ? (m & kCol0) << 7 : 0, xdil(m), bx + 1 < bnx ? (m & kCol7) >> 7 : 0};
-      for (int dx = -1; dx <= 1; ++dx) {
-        const std::uint64_t xm = xs[dx + 1];
-        if (!xm) continue;
-        const std::uint64_t ys[3] = {by > 0 ? xm << 56 : 0, ydil(xm), by + 1 < bny ? xm >> 56 : 0};
-        for (int dy = -1; dy <= 1; ++dy)
-          if (ys[dy + 1]) reach[nreach++] = {dx * 8 + dy * sy, ys[dy + 1], dx, dy};
-      }
-      for (int dz = -1; dz <= 1; ++dz) {
-        const int l2 = lz + dz, dbz = l2 < 0 ? -1 : l2 > 7 ? 1 : 0;
-        if (bz + dbz < 0 || bz + dbz >= bnz) continue;
-        const std::ptrdiff_t wz = static_cast<std::ptrdiff_t>(e.word) - lz + (l2 & 7) + dbz * sz;
-        const int z2 = (bz << 3) + lz + dz;
-        for (int k = 0; k < nreach; ++k) {
-          const Reach& r = reach[k];
-          if (dz == 0 && r.offset == 0) continue;  // its own word: closed above
-          const std::uint64_t t = r.mask & pend[wz + r.offset];
-          if (t) take(wz + r.offset, t, bx + r.dx, by + r.dy, z2);
+  // Seeds: the lowest pending bit, block by block in the frontier block order, layer by layer
+  // (the order step 3 counted them in); a flood clears the bits it joins.
+  for (std::size_t sk = 0; sk < map.frontier_block_count(); ++sk) {
+    const std::uint32_t sb = map.frontier_block(sk);
+    int blo[3], bhi[3];
+    map.block_bounds(sb, blo, bhi);
+    for (std::uint32_t sl = 0; sl < 8; ++sl) {
+      const std::size_t sw = static_cast<std::size_t>(sb) * 8 + sl;
+      while (pend[sw]) {
+        const int sbit = __builtin_ctzll(pend[sw]);
+        const auto first = static_cast<std::uint32_t>(order_.size());
+        flood_.clear();
+        take(static_cast<std::ptrdiff_t>(sw), std::uint64_t{1} << sbit, blo[0] >> 3, blo[1] >> 3,
+             blo[2] + static_cast<int>(sl));
+        for (std::size_t head = 0; head < flood_.size(); ++head) {
+          const Flood e = flood_[head];
+          const FrontierVoxel& v0 = order_[e.voxel];  // its block's coordinates, without dividing
+          const int lz = v0.z & 7, bx = v0.x >> 3, by = v0.y >> 3, bz = v0.z >> 3;
+          std::uint64_t m = e.mask;
+          for (std::uint64_t grown = m;;) {
+            const std::uint64_t d = ydil(xdil(grown)) & pend[e.word];
+            if (!d) break;
+            join(e.word, d, bx, by, (bz << 3) + lz);  // not queued: its bits spread with m
+            m |= d;
+            grown = d;
+          }
+          // The in-plane dilation of m towards the blocks at dx, dy = -1, 0, +1 (x = 0 ↔ 7 and row
+          // 0 ↔ 7 across a boundary): the same for the three layers, so it is listed once.
+          struct Reach {
+            std::ptrdiff_t offset;  // in words, within the layer
+            std::uint64_t mask;
+            int dx, dy;
+          };
+          Reach reach[9];
+          int nreach = 0;
+          const std::uint64_t xs[3] = {bx > 0 ? (m & kCol0) << 7 : 0, xdil(m), bx + 1 < bnx ? (m & kCol7) >> 7 : 0};
+          for (int dx = -1; dx <= 1; ++dx) {
+            const std::uint64_t xm = xs[dx + 1];
+            if (!xm) continue;
+            const std::uint64_t ys[3] = {by > 0 ? xm << 56 : 0, ydil(xm), by + 1 < bny ? xm >> 56 : 0};
+            for (int dy = -1; dy <= 1; ++dy)
+              if (ys[dy + 1]) reach[nreach++] = {dx * 8 + dy * sy, ys[dy + 1], dx, dy};
+          }
+          for (int dz = -1; dz <= 1; ++dz) {
+            const int l2 = lz + dz, dbz = l2 < 0 ? -1 : l2 > 7 ? 1 : 0;
+            if (bz + dbz < 0 || bz + dbz >= bnz) continue;
+            const std::ptrdiff_t wz = static_cast<std::ptrdiff_t>(e.word) - lz + (l2 & 7) + dbz * sz;
+            const int z2 = (bz << 3) + lz + dz;
+            for (int k = 0; k < nreach; ++k) {
+              const Reach& r = reach[k];
+              if (dz == 0 && r.offset == 0) continue;  // its own word: closed above
+              const std::uint64_t t = r.mask & pend[wz + r.offset];
+              if (t) take(wz + r.offset, t, bx + r.dx, by + r.dy, z2);
+            }
+          }
         }
+        ++stats_.components;
+        split_and_emit(map, first, static_cast<std::uint32_t>(order_.size()) - first);
       }
     }
-    ++stats_.components;
-    split_and_emit(map, first, static_cast<std::uint32_t>(order_.size()) - first);
   }
 
   // 5. Capacity: return the largest clusters (ties by position in the voxel order, deterministic);

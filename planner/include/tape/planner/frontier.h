@@ -29,7 +29,7 @@
 // cluster whose m_c was a returned cluster's m_c in the last pass, with no map change within reach
 // of its search, takes that viewpoint instead: O(1) (a table look-up; with clustering afresh the
 // same clusters come back, so on bench_global 145 of 252 searches a cycle are saved).
-// Memory: 64 bytes per frontier voxel of capacity, 164 bytes per candidate
+// Memory: 52 bytes per frontier voxel of capacity, 164 bytes per candidate
 // cluster of capacity (max_frontier_voxels / min_cluster_voxels), 40 kB of change marks, and
 // two viewpoint tables of 40-byte slots (the next power of two ≥ 2 · max_clusters each: 40 KiB).
 // The frontier set is global and persistent in the map, so clusters exist whether or not the drone
@@ -174,7 +174,6 @@ class FrontierProcessor {
   }
 
   FrontierLimits limits_{};
-  rt::BoundedVector<FrontierVoxel> collected_;
   rt::BoundedVector<FrontierVoxel> order_;  // the candidates' voxels, by candidate, in `first` order
   rt::BoundedVector<FrontierVoxel> rest_;   // last pass's frontier voxels in no candidate
   rt::BoundedVector<Cluster> clusters_;
