@@ -283,8 +283,8 @@ template <typename T>
 bool Engine<T>::build_neighbours() {
   // First the check that every cost is finite and symmetric, or the gains below would be wrong
   // and the search could cycle until the work cap. By 16 × 16 tiles: the transposed reads of a
-  // tile stay in cache (read down whole columns they cost as much as the row scans, ~6 % of
-  // bench_global's cycle for two solves).
+  // tile stay in cache (read down whole columns they cost about as much as the row scans; the
+  // lists and the check were ~5 % of bench_global's cycle, two solves a cycle).
   constexpr int kTile = 16;
   const T big = std::numeric_limits<T>::max();
   for (int bi = 0; bi < n_; bi += kTile)

@@ -17,9 +17,9 @@
 // O(length / resolution) and skip 8³ blocks that are wholly free in the view in one step;
 // triangle checks are a fan of segments, O(area / resolution²).
 //
-// Memory: 3 bytes per voxel (state byte + 16-bit ball count, the counts padded to whole 8³ blocks)
-// + 146 bytes per 8³ block (counts, and the frontier and scratch bits), carved from the memory plan. A 100 × 60 × 40 m volume at
-// 0.25 m is 15.4 M voxels: 50 MB.
+// Memory: 3 bytes per voxel (state byte + 16-bit ball count, the counts padded to whole 8³
+// blocks) + 146 bytes per 8³ block (counts, and the frontier and scratch bits), carved from the
+// memory plan. A 100 × 60 × 40 m volume at 0.25 m is 15.4 M voxels: 50 MB.
 #pragma once
 
 #include <cstddef>
@@ -215,7 +215,8 @@ class PlannerMap {
   // block's voxels in z, y, x order; 1 KiB): a change's ball touches the cache lines of a few
   // blocks, mostly the same ones as the last change's (its neighbour along a ray or in index
   // order). In the map's linear order the ball's rows were 25 cache lines nx · 2 bytes apart, its
-  // layers nx · ny · 2 bytes apart: bench_global's map phase p50 is 11-21 % lower so (planner/README.md).
+  // layers nx · ny · 2 bytes apart. bench_global's map phase: 11-21 % lower on a busy machine,
+  // the same on a quiet one (planner/README.md, stop 20).
   std::uint16_t* blocked_ = nullptr;
   std::uint32_t count_index(int x, int y, int z) const {
     return block_of(x, y, z) << 9 | static_cast<std::uint32_t>((z & 7) << 6 | (y & 7) << 3 | (x & 7));
