@@ -114,6 +114,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   plan_age_ = 0;
   reached_ = false;
   beyond_this_sortie_ = 0;
+  tether_asides_ = 0;
   sortie_crumb_ = 1;
   out_ = PlannerOutput{};
   diag_ = ExplorerDiagnostics{};
@@ -132,7 +133,10 @@ const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::Pha
   if (state_ == MissionState::kExplore) {
     if (g.return_home) {
       state_ = MissionState::kReturnHome;
-      reason_ = g.beyond_tether ? ReturnReason::kTether : ReturnReason::kExplored;
+      // Goals still set aside after the local planner found them beyond the tether this sortie
+      // are not explored: the reason is the tether (the flight is the same either way).
+      const bool left_beyond = g.set_aside > 0 && tether_asides_ > 0;
+      reason_ = g.beyond_tether || left_beyond ? ReturnReason::kTether : ReturnReason::kExplored;
       need_plan_ = true;
     } else if (g.have_goal && reached_ && (g.goal - reached_pos_).norm() <= GlobalPlanner::kAsideRadius) {
       // The goal just reached is still the best: its cluster has not been cleared yet. Give the
@@ -293,6 +297,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
       // Out again with the tether home: what was beyond its reach wound round the clutter may not be.
       ++diag_.sorties;
       beyond_this_sortie_ = 0;
+      tether_asides_ = 0;
       sortie_crumb_ = global_.roadmap().nodes().size();
       global_.forget_asides();
       state_ = MissionState::kExplore;
@@ -360,6 +365,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
         ++diag_.goals_set_aside;
         if (lp.beyond_tether) {
           ++diag_.goals_beyond_tether;
+          ++tether_asides_;
           if (lp.from_home_length <= config_.l_max) ++beyond_this_sortie_;  // a new sortie could reach it
         }
         global_.set_aside(goal_, config_.aside_cycles);

@@ -118,6 +118,8 @@ TEST(Mission, AShortTetherIsNeverExceeded) {
   EXPECT_LE(r.max_tether_m, 15.0 * 1.05);
   EXPECT_TRUE(r.returned_home) << r.end_state;
   EXPECT_LT(r.explored_fraction, 0.9) << "the rest is out of reach";
+  EXPECT_EQ(r.return_reason, "tether");
+  EXPECT_FALSE(r.completed);
 }
 
 // The way home retraces the flight (shortened), so it is never much longer than the way out.
@@ -162,6 +164,9 @@ TEST(Mission, AnotherSortieReachesWhatTheWoundTetherCouldNot) {
   EXPECT_EQ(r1.diagnostics.sorties, 1u);
   EXPECT_GT(r1.diagnostics.goals_beyond_tether, 0u);
   EXPECT_LT(r1.explored_fraction, 0.99) << "the premise: one sortie leaves goals beyond the wound tether";
+  // … and says so: home with goals left beyond the tether is not a completed exploration.
+  EXPECT_EQ(r1.return_reason, "tether");
+  EXPECT_FALSE(r1.completed);
   EXPECT_GE(r3.diagnostics.sorties, 2u);
   EXPECT_GE(r3.explored_fraction, 0.99);
   EXPECT_GT(r3.explored_fraction, r1.explored_fraction);

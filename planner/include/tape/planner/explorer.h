@@ -46,6 +46,9 @@ const char* to_string(PlannerKind k);
 bool parse_planner_kind(const char* s, PlannerKind* out);
 
 enum class MissionState : std::uint8_t { kExplore, kReturnHome, kDone, kHold };
+// Why the drone returns: nothing left to explore; what is left is beyond the tether (by the
+// global cycle's estimate, or goals the local planner set aside as beyond it this sortie and
+// still aside when nothing else is left); no path home but the retrace; a device or operator.
 enum class ReturnReason : std::uint8_t { kNone, kExplored, kTether, kNoPath, kDevice };
 const char* to_string(MissionState s);
 const char* to_string(ReturnReason r);
@@ -205,6 +208,7 @@ class Explorer {
   int plan_age_ = 0;
   bool reached_ = false;        // the last goal was reached at reached_at_
   std::uint64_t beyond_this_sortie_ = 0;  // goals set aside as beyond the tether since home, within l_max of it
+  std::uint64_t tether_asides_ = 0;       // goals set aside as beyond the tether since home
   Vec3 reached_pos_ = Vec3::Zero();
   rt::Nanos reached_at_ = 0;
   PlannerOutput out_{};
