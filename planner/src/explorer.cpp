@@ -133,8 +133,9 @@ const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::Pha
   if (state_ == MissionState::kExplore) {
     if (g.return_home) {
       state_ = MissionState::kReturnHome;
-      // Goals still set aside after the local planner found them beyond the tether this sortie
-      // are not explored: the reason is the tether (the flight is the same either way).
+      // What is left is goals set aside, and this sortie the local planner set goals aside as
+      // beyond the tether: not explored, the reason is the tether (the flight is the same). The
+      // global cycle does not say why each one is aside, so a no-path goal counts here too.
       const bool left_beyond = g.set_aside > 0 && tether_asides_ > 0;
       reason_ = g.beyond_tether || left_beyond ? ReturnReason::kTether : ReturnReason::kExplored;
       need_plan_ = true;

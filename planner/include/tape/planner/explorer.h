@@ -47,8 +47,8 @@ bool parse_planner_kind(const char* s, PlannerKind* out);
 
 enum class MissionState : std::uint8_t { kExplore, kReturnHome, kDone, kHold };
 // Why the drone returns: nothing left to explore; what is left is beyond the tether (by the
-// global cycle's estimate, or goals the local planner set aside as beyond it this sortie and
-// still aside when nothing else is left); no path home but the retrace; a device or operator.
+// global cycle's estimate, or only goals set aside are left and this sortie set some aside as
+// beyond it); no path home but the retrace; a device or operator.
 enum class ReturnReason : std::uint8_t { kNone, kExplored, kTether, kNoPath, kDevice };
 const char* to_string(MissionState s);
 const char* to_string(ReturnReason r);
