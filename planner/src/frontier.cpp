@@ -588,6 +588,54 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
     flood_.push_back({bits, static_cast<std::uint32_t>(wi), static_cast<std::uint32_t>(order_.size())});
     join(wi, bits, bx, by, z);
   };
+  // flood(): the component of the pending voxel `bit` of word `sw` (block bx, by; voxel layer z),
+  // appended to order_ as its voxels join.
+  auto flood = [&](std::size_t sw, std::uint64_t bit, int bx0, int by0, int z0) {
+    flood_.clear();
+    take(static_cast<std::ptrdiff_t>(sw), bit, bx0, by0, z0);
+    for (std::size_t head = 0; head < flood_.size(); ++head) {
+      const Flood e = flood_[head];
+      const FrontierVoxel& v0 = order_[e.voxel];  // its block's coordinates, without dividing
+      const int lz = v0.z & 7, bx = v0.x >> 3, by = v0.y >> 3, bz = v0.z >> 3;
+      std::uint64_t m = e.mask;
+      for (std::uint64_t grown = m;;) {
+        const std::uint64_t d = ydil(xdil(grown)) & pend[e.word];
+        if (!d) break;
+        join(e.word, d, bx, by, (bz << 3) + lz);  // not queued: its bits spread with m
+        m |= d;
+        grown = d;
+      }
+      // The in-plane dilation of m towards the blocks at dx, dy = -1, 0, +1 (x = 0 ↔ 7 and row
+      // 0 ↔ 7 across a boundary): the same for the three layers, so it is listed once.
+      struct Reach {
+        std::ptrdiff_t offset;  // in words, within the layer
+        std::uint64_t mask;
+        int dx, dy;
+      };
+      Reach reach[9];
+      int nreach = 0;
+      const std::uint64_t xs[3] = {bx > 0 ? (m & kCol0) << 7 : 0, xdil(m), bx + 1 < bnx ? (m & kCol7) >> 7 : 0};
+      for (int dx = -1; dx <= 1; ++dx) {
+        const std::uint64_t xm = xs[dx + 1];
+        if (!xm) continue;
+        const std::uint64_t ys[3] = {by > 0 ? xm << 56 : 0, ydil(xm), by + 1 < bny ? xm >> 56 : 0};
+        for (int dy = -1; dy <= 1; ++dy)
+          if (ys[dy + 1]) reach[nreach++] = {dx * 8 + dy * sy, ys[dy + 1], dx, dy};
+      }
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int l2 = lz + dz, dbz = l2 < 0 ? -1 : l2 > 7 ? 1 : 0;
+        if (bz + dbz < 0 || bz + dbz >= bnz) continue;
+        const std::ptrdiff_t wz = static_cast<std::ptrdiff_t>(e.word) - lz + (l2 & 7) + dbz * sz;
+        const int z2 = (bz << 3) + lz + dz;
+        for (int k = 0; k < nreach; ++k) {
+          const Reach& r = reach[k];
+          if (dz == 0 && r.offset == 0) continue;  // its own word: closed above
+          const std::uint64_t t = r.mask & pend[wz + r.offset];
+          if (t) take(wz + r.offset, t, bx + r.dx, by + r.dy, z2);
+        }
+      }
+    }
+  };
   // Seeds: the lowest pending bit, block by block in the frontier block order, layer by layer
   // (the order step 3 counted them in); a flood clears the bits it joins.
   for (std::size_t sk = 0; sk < map.frontier_block_count(); ++sk) {
@@ -597,53 +645,8 @@ const FrontierStats& FrontierProcessor::run(PlannerMap& map, const FrontierFilte
     for (std::uint32_t sl = 0; sl < 8; ++sl) {
       const std::size_t sw = static_cast<std::size_t>(sb) * 8 + sl;
       while (pend[sw]) {
-        const int sbit = __builtin_ctzll(pend[sw]);
         const auto first = static_cast<std::uint32_t>(order_.size());
-        flood_.clear();
-        take(static_cast<std::ptrdiff_t>(sw), std::uint64_t{1} << sbit, blo[0] >> 3, blo[1] >> 3,
-             blo[2] + static_cast<int>(sl));
-        for (std::size_t head = 0; head < flood_.size(); ++head) {
-          const Flood e = flood_[head];
-          const FrontierVoxel& v0 = order_[e.voxel];  // its block's coordinates, without dividing
-          const int lz = v0.z & 7, bx = v0.x >> 3, by = v0.y >> 3, bz = v0.z >> 3;
-          std::uint64_t m = e.mask;
-          for (std::uint64_t grown = m;;) {
-            const std::uint64_t d = ydil(xdil(grown)) & pend[e.word];
-            if (!d) break;
-            join(e.word, d, bx, by, (bz << 3) + lz);  // not queued: its bits spread with m
-            m |= d;
-            grown = d;
-          }
-          // The in-plane dilation of m towards the blocks at dx, dy = -1, 0, +1 (x = 0 ↔ 7 and row
-          // 0 ↔ 7 across a boundary): the same for the three layers, so it is listed once.
-          struct Reach {
-            std::ptrdiff_t offset;  // in words, within the layer
-            std::uint64_t mask;
-            int dx, dy;
-          };
-          Reach reach[9];
-          int nreach = 0;
-          const std::uint64_t xs[3] = {bx > 0 ? (m & kCol0) << 7 : 0, xdil(m), bx + 1 < bnx ? (m & kCol7) >> 7 : 0};
-          for (int dx = -1; dx <= 1; ++dx) {
-            const std::uint64_t xm = xs[dx + 1];
-            if (!xm) continue;
-            const std::uint64_t ys[3] = {by > 0 ? xm << 56 : 0, ydil(xm), by + 1 < bny ? xm >> 56 : 0};
-            for (int dy = -1; dy <= 1; ++dy)
-              if (ys[dy + 1]) reach[nreach++] = {dx * 8 + dy * sy, ys[dy + 1], dx, dy};
-          }
-          for (int dz = -1; dz <= 1; ++dz) {
-            const int l2 = lz + dz, dbz = l2 < 0 ? -1 : l2 > 7 ? 1 : 0;
-            if (bz + dbz < 0 || bz + dbz >= bnz) continue;
-            const std::ptrdiff_t wz = static_cast<std::ptrdiff_t>(e.word) - lz + (l2 & 7) + dbz * sz;
-            const int z2 = (bz << 3) + lz + dz;
-            for (int k = 0; k < nreach; ++k) {
-              const Reach& r = reach[k];
-              if (dz == 0 && r.offset == 0) continue;  // its own word: closed above
-              const std::uint64_t t = r.mask & pend[wz + r.offset];
-              if (t) take(wz + r.offset, t, bx + r.dx, by + r.dy, z2);
-            }
-          }
-        }
+        flood(sw, pend[sw] & (~pend[sw] + 1), blo[0] >> 3, blo[1] >> 3, blo[2] + static_cast<int>(sl));
         ++stats_.components;
         split_and_emit(map, first, static_cast<std::uint32_t>(order_.size()) - first);
       }

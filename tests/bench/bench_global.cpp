@@ -28,6 +28,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <iterator>
 #include <memory>
 #include <vector>
 
@@ -74,7 +75,7 @@ struct Subject {
     const rt::Nanos w = rt::monotonic_now(), c = thread_cpu_now();
     s->wall.record_phase(phase, w - s->last_wall);
     s->cpu.record_phase(phase, c - s->last_cpu);
-    if (phase >= 0 && phase < 4) s->phase_cpu[phase] = c - s->last_cpu;
+    if (phase >= 0 && phase < static_cast<int>(std::size(s->phase_cpu))) s->phase_cpu[phase] = c - s->last_cpu;
     s->last_wall = w;
     s->last_cpu = c;
   }
@@ -111,10 +112,11 @@ struct Subject {
     const rt::Nanos w0 = last_wall, c0 = last_cpu;
     const GlobalOutput& out = gp->cycle(*map, drone, changes, changes.size(), rt::PhaseProbe{&Subject::on_mark, this});
     wall.record_cycle(0, rt::monotonic_now() - w0);
-    cpu.record_cycle(0, thread_cpu_now() - c0);
+    const rt::Nanos cpu_run = thread_cpu_now() - c0;
+    cpu.record_cycle(0, cpu_run);
     if (dump)
       std::fprintf(dump, "%d,%zu,%.1f,%.1f,%.1f,%.1f,%.1f,%u,%d\n", index, changes.size(),
-                   static_cast<double>(thread_cpu_now() - c0) / 1e3, phase_cpu[0] / 1e3, phase_cpu[1] / 1e3,
+                   static_cast<double>(cpu_run) / 1e3, phase_cpu[0] / 1e3, phase_cpu[1] / 1e3,
                    phase_cpu[2] / 1e3, phase_cpu[3] / 1e3, out.clusters, out.tsp.kicks);
     if (measure) {
       min_clusters = std::min(min_clusters, out.clusters);

@@ -255,9 +255,11 @@ TEST(TrueTether, PillarHallsAgainstTheExactTautString) {
     exact.set_solid_outside(true);
     std::vector<hil::Aabb> solids;
     for (const tape::test::Box& b : drawn.boxes()) {
+      // Snapped out to the voxels, floor to ceiling and beyond.
       const Vec3 lo = (b.aabb.lo / res).array().floor().matrix() * res, hi = (b.aabb.hi / res).array().ceil().matrix() * res;
-      exact.add_box(Vec3(lo.x(), lo.y(), -1.0), Vec3(hi.x(), hi.y(), hs.size.z() + 1.0));
-      solids.push_back({Vec3(lo.x(), lo.y(), -1.0), Vec3(hi.x(), hi.y(), hs.size.z() + 1.0)});
+      const hil::Aabb box{Vec3(lo.x(), lo.y(), -1.0), Vec3(hi.x(), hi.y(), hs.size.z() + 1.0)};
+      exact.add_box(box.lo, box.hi);
+      solids.push_back(box);
     }
     auto w = tape::test::box_world(hs.size, res, hs.home, solids, 0.25);
     ASSERT_TRUE(w);
