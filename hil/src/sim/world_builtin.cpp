@@ -85,8 +85,8 @@ std::unique_ptr<World> finish(WorldBuilder& b, const Layout& l, const WorldOptio
   return b.build(o.home ? *o.home : l.home, l.volume, l.entrance, l.cut_x, error);
 }
 
-// Env. 1: an access tunnel opening onto a stope that extends up an inclined plane, with rock
-// pillars across it, an outgrowth from a side wall, two side pockets and an upper pocket behind
+// Env. 1: an access tunnel opening onto a stope that extends up an inclined plane, with a rock
+// pillar and a stump, an outgrowth from a side wall, two side pockets and an upper pocket behind
 // narrow passages, and a crack.
 std::unique_ptr<World> stope_incline(const WorldOptions& o, std::string* error) {
   rt::Rng rng(o.seed, 1);
@@ -122,17 +122,22 @@ std::unique_ptr<World> stope_incline(const WorldOptions& o, std::string* error) 
     const int side = rng.uniform01() < 0.5 ? -1 : 1;
     crack(b, on_slab(rng.uniform(-14, -6), side * (half_v - 2.5), 0), side * v, u, 5.5, 3.0, 0.65);
   }
-  // Pillars across the slab (floor to ceiling), at least 7 m apart.
-  Vec3 placed[3];
+  // A rock pillar from floor to roof, anywhere across the slab (near a side wall it joins it, and
+  // the tether has nothing to wrap round), and a stump rising 35–55 % of the slab's thickness, at
+  // least 7 m apart. Calibration: with three free-standing pillars the TSP baseline wrapped one in
+  // every run (0 of 16 below L_MAX); with these, 13 of 32 (the paper: 53 % over its worlds).
+  Vec3 placed[2];
   int np = 0;
-  for (int tries = 0; np < 3 && tries < 200; ++tries) {
-    const double su = rng.uniform(-11, 12), sv = rng.uniform(-4.5, 4.5);
+  for (int tries = 0; np < 2 && tries < 200; ++tries) {
+    const double su = rng.uniform(-11, 12), sv = np == 0 ? rng.uniform(-7.5, 7.5) : rng.uniform(-4.5, 4.5);
     const Vec3 p = on_slab(su, sv, 0);
     bool ok = true;
     for (int k = 0; k < np; ++k) ok = ok && (placed[k] - p).norm() > 7.0;
     if (!ok) continue;
     placed[np++] = p;
-    Shape pillar = Shape::capsule(p - 6 * w, p + 6 * w, rng.uniform(1.5, 2.1), 0.35);
+    const double r = rng.uniform(1.5, 2.1);
+    const double top = np == 1 ? 6.0 : -half_w + rng.uniform(0.35, 0.55) * 2 * half_w - r;
+    Shape pillar = Shape::capsule(p - 6 * w, p + top * w, r, 0.35);
     pillar.rough_scale = 1.5;
     b.fill(pillar);
   }
@@ -176,12 +181,13 @@ std::unique_ptr<World> stope_narrow(const WorldOptions& o, std::string* error) {
   }
   crack(b, Vec3(rng.uniform(34, 40), side * (half_y - 1.5), rng.uniform(3, 6)), side * Vec3::UnitY(), Vec3::UnitZ(),
         4.5, 3.0, 0.6);
-  // A rock column from the floor to two thirds of the height, off the stope's axis (a ~2 m
-  // passage beside it and open space above), and an outgrowth pinching the stope higher up.
+  // A rock column from the floor to a third of the height, off the stope's axis (a ~2 m passage
+  // beside it and open space above), and an outgrowth pinching the stope higher up. Calibration:
+  // a column up to 8–10.5 m held the TSP baseline's tether in 13 of 16 runs; up to 5–7 m, in 8.
   {
     const double x = rng.uniform(20, 32);
     const double y = rng.uniform(-0.4, 0.4);
-    Shape col = Shape::capsule(Vec3(x, y, -1), Vec3(x, y, rng.uniform(8, 10.5)), 0.9, 0.15);
+    Shape col = Shape::capsule(Vec3(x, y, -1), Vec3(x, y, rng.uniform(5, 7)), 0.9, 0.15);
     b.fill(col);
   }
   {
@@ -192,8 +198,8 @@ std::unique_ptr<World> stope_narrow(const WorldOptions& o, std::string* error) {
   return finish(b, l, o, error);
 }
 
-// Env. 3: a much larger stope (V is at least 104 × 62 × 42 m) with a muck pile, huge pillars,
-// outgrowths and pockets in the walls (some behind necks, two cracks).
+// Env. 3: a much larger stope (V is at least 104 × 62 × 42 m) with a muck pile, outgrowths and
+// pockets in the walls (some behind necks, two cracks).
 std::unique_ptr<World> stope_large(const WorldOptions& o, std::string* error) {
   rt::Rng rng(o.seed, 3);
   Layout l = tunnel_layout({Vec3(-12, -34, -2), Vec3(110, 34, 46)}, {Vec3(-6, -31, -1), Vec3(104, 31, 41)}, 5.0);
@@ -233,23 +239,13 @@ std::unique_ptr<World> stope_large(const WorldOptions& o, std::string* error) {
   }
   crack(b, Vec3(rng.uniform(30, 90), -(half.y() - 3.5), rng.uniform(4, 8)), -Vec3::UnitY(), Vec3::UnitX(), 6.0, 4.0, 0.65);
   crack(b, Vec3(rng.uniform(30, 90), half.y() - 3.5, rng.uniform(4, 8)), Vec3::UnitY(), Vec3::UnitZ(), 6.0, 4.0, 0.65);
-  // A muck pile near the entrance, and huge pillars at least 14 m apart.
+  // A muck pile near the entrance. No pillars: the paper's Env. 3 is "much larger, with some
+  // pockets in the walls". Calibration: with four free-standing pillars (or even one) the TSP
+  // baseline wound its tether round them in every run, to 1.6–5 L_MAX; without, 5 of 8 stay below.
   {
     Shape pile = Shape::ellipsoid(Vec3(rng.uniform(34, 40), rng.uniform(-10, 10), 1.0), Vec3(7, 9, 4.5), 0.8);
     pile.rough_scale = 3.0;
     b.fill(pile);
-  }
-  Vec3 placed[4];
-  int np = 0;
-  for (int tries = 0; np < 4 && tries < 400; ++tries) {
-    const Vec3 p(rng.uniform(42, 88), rng.uniform(-14, 14), 0);
-    bool ok = true;
-    for (int k = 0; k < np; ++k) ok = ok && (placed[k] - p).norm() > 14.0;
-    if (!ok) continue;
-    placed[np++] = p;
-    Shape pillar = Shape::capsule(p + Vec3(0, 0, -2), p + Vec3(0, 0, 42), rng.uniform(2.5, 4.0), 0.8);
-    pillar.rough_scale = 2.5;
-    b.fill(pillar);
   }
   // Outgrowths from the walls.
   for (int k = 0; k < 3; ++k) {
@@ -347,10 +343,10 @@ struct Builtin {
 };
 
 const Builtin kBuiltins[] = {
-    {"stope-incline", "Env. 1: access tunnel, a stope on an inclined plane, pillars, pockets behind narrow passages",
+    {"stope-incline", "Env. 1: access tunnel, a stope on an inclined plane, a pillar, pockets behind narrow passages",
      stope_incline},
     {"stope-narrow", "Env. 2: a narrower, tall stope with a rock column, an outgrowth and two pockets", stope_narrow},
-    {"stope-large", "Env. 3: a much larger stope (V >= 100 x 60 x 40 m) with pillars and pockets in the walls",
+    {"stope-large", "Env. 3: a much larger stope (V >= 100 x 60 x 40 m) with a muck pile, outgrowths and pockets in the walls",
      stope_large},
     {"hall-cluttered", "Env. 4: an indoor hall with racks, pipes and columns (high entanglement risk)", hall_cluttered},
     {"room-small", "a 10 x 8 x 3.5 m room with a pillar behind a short tunnel (the HIL rig's one-minute mission)",
