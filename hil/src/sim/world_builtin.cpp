@@ -122,8 +122,8 @@ std::unique_ptr<World> stope_incline(const WorldOptions& o, std::string* error) 
     const int side = rng.uniform01() < 0.5 ? -1 : 1;
     crack(b, on_slab(rng.uniform(-14, -6), side * (half_v - 2.5), 0), side * v, u, 5.5, 3.0, 0.65);
   }
-  // A rock pillar from floor to roof, anywhere across the slab (near a side wall it joins it, and
-  // the tether has nothing to wrap round), and a stump rising 35–55 % of the slab's thickness, at
+  // A rock pillar from floor to roof, anywhere across the slab (near a side wall it leaves the
+  // drone no way round, so the tether none either), and a stump rising 35–55 % of the slab's thickness, at
   // least 7 m apart. Calibration: with three free-standing pillars the TSP baseline wrapped one in
   // every run (0 of 16 below L_MAX); with these, 13 of 32 (the paper: 53 % over its worlds).
   Vec3 placed[2];
@@ -241,7 +241,7 @@ std::unique_ptr<World> stope_large(const WorldOptions& o, std::string* error) {
   crack(b, Vec3(rng.uniform(30, 90), half.y() - 3.5, rng.uniform(4, 8)), Vec3::UnitY(), Vec3::UnitZ(), 6.0, 4.0, 0.65);
   // A muck pile near the entrance. No pillars: the paper's Env. 3 is "much larger, with some
   // pockets in the walls". Calibration: with four free-standing pillars (or even one) the TSP
-  // baseline wound its tether round them in every run, to 1.6–5 L_MAX; without, 5 of 8 stay below.
+  // baseline wound its tether round them in every run, to 1.6–5 L_MAX; without, 6 of 16 stay below.
   {
     Shape pile = Shape::ellipsoid(Vec3(rng.uniform(34, 40), rng.uniform(-10, 10), 1.0), Vec3(7, 9, 4.5), 0.8);
     pile.rough_scale = 3.0;
