@@ -126,8 +126,9 @@ TEST(Mission, AShortTetherIsNeverExceeded) {
 // Seed 4 of stope-incline once flew a 4 m loop for 260 s on its way home (305 m back after
 // 266 m out): a breadcrumb the map's erosion had swallowed could not come off the retrace.
 // Since the worlds' calibration (stop 21) this seed ends with the true tether holding 18.7 m in
-// a three-vertex fold on a voxel corner of the tunnel's mouth that the planner's model, on its
-// map, released (hil/README.md, "Stop 21"): the planner's own tether is asserted home.
+// a three-vertex fold round a one-voxel knob on the tunnel's mouth, which the planner's model
+// released; most likely the truth is stuck there (hil/README.md, "Stop 21"). So the planner's
+// own tether is asserted home.
 TEST(Mission, TheWayHomeIsNoLongerThanTheWayOut) {
   MissionConfig c;
   c.world = "stope-incline";
