@@ -137,7 +137,7 @@ std::string build_spec(StudyOptions& o, StudySpec* spec, Shard* shard, int* jobs
   }
   if (o.worlds.empty()) {
     // A sweep defaults to the paper's choice for Fig. 6/7: Env. 2, the smallest.
-    s.worlds = o.sweep.empty() ? builtin_world_names() : std::vector<std::string>{"stope-narrow"};
+    s.worlds = o.sweep.empty() ? paper_world_names() : std::vector<std::string>{"stope-narrow"};
   } else {
     if (!(e = split_list(o.worlds, "--worlds", &s.worlds)).empty()) return e;
   }

@@ -123,6 +123,18 @@ TEST_F(StudyDir, WorkerPastTheTimeoutIsKilledAndReported) {
   EXPECT_LT(std::stod(rs[0]["worker_wall_s"]), 30.0);
 }
 
+// Without --worlds a study flies the paper's four environments (32 samples per planner at the
+// default 8 seeds), not the HIL rig's room. Every worker is killed at once: only the plan counts.
+TEST_F(StudyDir, DefaultWorldsAreThePapersFour) {
+  const std::string out = path("out");
+  const Result r = tape("study --planners tsp --seeds 1 --worker-timeout 0.05 --no-progress --out " + out);
+  EXPECT_EQ(r.rc, 1) << r.err;
+  std::vector<ResultRow> rs = rows(out);
+  ASSERT_EQ(rs.size(), 4u);
+  const char* expect[] = {"stope-incline", "stope-narrow", "stope-large", "hall-cluttered"};
+  for (std::size_t i = 0; i < rs.size(); ++i) EXPECT_EQ(rs[i]["world"], expect[i]);
+}
+
 TEST_F(StudyDir, InterruptedStudyLeavesNothing) {
   const std::string out = path("out");
   std::vector<std::string> args{TAPE_BIN, "study", "--planners", "tape", "--worlds", "stope-large", "--seeds", "2",

@@ -28,6 +28,9 @@ TEST(World, BuiltinNamesAndDescriptions) {
   const auto names = builtin_world_names();
   ASSERT_EQ(names.size(), 5u);
   for (const auto& n : names) EXPECT_FALSE(builtin_world_description(n).empty()) << n;
+  // The study's default: the paper's four environments, without the HIL rig's room.
+  const std::vector<std::string> paper = {"stope-incline", "stope-narrow", "stope-large", "hall-cluttered"};
+  EXPECT_EQ(paper_world_names(), paper);
 }
 
 TEST(World, SameSeedSameGridOtherSeedOtherDetails) {

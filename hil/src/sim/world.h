@@ -232,6 +232,9 @@ bool mesh_worlds_available();
 
 // The built-in worlds: stope-incline, stope-narrow, stope-large, hall-cluttered, room-small.
 std::vector<std::string> builtin_world_names();
+// The paper's four (Fig. 2: stope-incline, stope-narrow, stope-large, hall-cluttered), the
+// default worlds of `tape study`; room-small is the HIL rig's world.
+std::vector<std::string> paper_world_names();
 // One line describing a built-in world.
 std::string builtin_world_description(const std::string& name);
 

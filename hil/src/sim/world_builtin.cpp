@@ -340,17 +340,20 @@ struct Builtin {
   const char* name;
   const char* what;
   std::unique_ptr<World> (*make)(const WorldOptions&, std::string*);
+  bool paper;  // one of the paper's four environments (Fig. 2): the study's default worlds
 };
 
 const Builtin kBuiltins[] = {
     {"stope-incline", "Env. 1: access tunnel, a stope on an inclined plane, a pillar, pockets behind narrow passages",
-     stope_incline},
-    {"stope-narrow", "Env. 2: a narrower, tall stope with a rock column, an outgrowth and two pockets", stope_narrow},
+     stope_incline, true},
+    {"stope-narrow", "Env. 2: a narrower, tall stope with a rock column, an outgrowth and two pockets", stope_narrow,
+     true},
     {"stope-large", "Env. 3: a much larger stope (V >= 100 x 60 x 40 m) with a muck pile, outgrowths and pockets in the walls",
-     stope_large},
-    {"hall-cluttered", "Env. 4: an indoor hall with racks, pipes and columns (high entanglement risk)", hall_cluttered},
+     stope_large, true},
+    {"hall-cluttered", "Env. 4: an indoor hall with racks, pipes and columns (high entanglement risk)", hall_cluttered,
+     true},
     {"room-small", "a 10 x 8 x 3.5 m room with a pillar behind a short tunnel (the HIL rig's one-minute mission)",
-     room_small},
+     room_small, false},
 };
 
 }  // namespace
@@ -358,6 +361,13 @@ const Builtin kBuiltins[] = {
 std::vector<std::string> builtin_world_names() {
   std::vector<std::string> v;
   for (const Builtin& b : kBuiltins) v.emplace_back(b.name);
+  return v;
+}
+
+std::vector<std::string> paper_world_names() {
+  std::vector<std::string> v;
+  for (const Builtin& b : kBuiltins)
+    if (b.paper) v.emplace_back(b.name);
   return v;
 }
 
