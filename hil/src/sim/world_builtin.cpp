@@ -134,9 +134,10 @@ std::unique_ptr<World> stope_incline(const WorldOptions& o, std::string* error) 
     bool ok = true;
     for (int k = 0; k < np; ++k) ok = ok && (placed[k] - p).norm() > 7.0;
     if (!ok) continue;
+    const bool stump = np == 1;  // the first placed is the pillar
     placed[np++] = p;
     const double r = rng.uniform(1.5, 2.1);
-    const double top = np == 1 ? 6.0 : -half_w + rng.uniform(0.35, 0.55) * 2 * half_w - r;
+    const double top = stump ? -half_w + rng.uniform(0.35, 0.55) * 2 * half_w - r : 6.0;
     Shape pillar = Shape::capsule(p - 6 * w, p + top * w, r, 0.35);
     pillar.rough_scale = 1.5;
     b.fill(pillar);
