@@ -111,6 +111,11 @@ std::int32_t RrtRope::add_node(int tree, const Vec3& p, std::int32_t parent) {
   }
   nodes_[id] = Node{p, parent, cell.head};
   cell.head = id;
+  const std::int32_t c[3] = {ix, iy, iz};
+  for (int a = 0; a < 3; ++a) {
+    if (tree_count_[tree] == 0 || c[a] < box_lo_[tree][a]) box_lo_[tree][a] = c[a];
+    if (tree_count_[tree] == 0 || c[a] > box_hi_[tree][a]) box_hi_[tree][a] = c[a];
+  }
   index_[tree][tree_count_[tree]++] = id;
   return id;
 }
@@ -131,31 +136,42 @@ std::int32_t RrtRope::nearest_brute(int tree, const Vec3& q) const {
 
 std::int32_t RrtRope::nearest(int tree, const Vec3& q, bool brute) const {
   if (tree_count_[tree] == 0) return -1;
-  if (brute) return nearest_brute(tree, q);
-  std::int32_t cx, cy, cz;
-  cell_of(q, &cx, &cy, &cz);
+  if (brute || tree_count_[tree] <= kBruteNodes) return nearest_brute(tree, q);
+  std::int32_t c[3];
+  cell_of(q, &c[0], &c[1], &c[2]);
+  const std::int32_t* lo = box_lo_[tree];
+  const std::int32_t* hi = box_hi_[tree];
+  // Shells nearer than r0 miss the tree's box; shells beyond r1 lie wholly outside it.
+  std::int32_t r0 = 0, r1 = 0;
+  for (int a = 0; a < 3; ++a) {
+    r0 = std::max({r0, lo[a] - c[a], c[a] - hi[a]});
+    r1 = std::max({r1, c[a] - lo[a], hi[a] - c[a]});
+  }
   std::int32_t best = -1;
   double bd = std::numeric_limits<double>::infinity();
-  const std::int32_t rmax = std::max({dims_[0], dims_[1], dims_[2]});
   std::uint64_t visited = 0;
   const std::uint64_t budget = 2ull * tree_count_[tree] + 27;
-  for (std::int32_t r = 0; r <= rmax; ++r) {
-    for (std::int32_t dz = -r; dz <= r; ++dz) {
-      const std::int32_t z = cz + dz;
-      if (z < 0 || z >= dims_[2]) continue;
-      for (std::int32_t dy = -r; dy <= r; ++dy) {
-        const std::int32_t y = cy + dy;
-        if (y < 0 || y >= dims_[1]) continue;
-        const bool face = std::abs(dz) == r || std::abs(dy) == r;
-        for (std::int32_t dx = -r; dx <= r; dx += (face ? 1 : 2 * std::max(r, 1))) {
-          const std::int32_t x = cx + dx;
-          if (x < 0 || x >= dims_[0]) continue;
-          if (++visited > budget) {
+  for (std::int32_t r = r0; r <= r1; ++r) {
+    const std::int32_t z0 = std::max(c[2] - r, lo[2]), z1 = std::min(c[2] + r, hi[2]);
+    const std::int32_t y0 = std::max(c[1] - r, lo[1]), y1 = std::min(c[1] + r, hi[1]);
+    for (std::int32_t z = z0; z <= z1; ++z) {
+      for (std::int32_t y = y0; y <= y1; ++y) {
+        if (++visited > budget) {  // a row costs as much as a cell
+          ++nn_brute_;
+          return nearest_brute(tree, q);
+        }
+        const bool face = std::abs(z - c[2]) == r || std::abs(y - c[1]) == r;
+        // On a face the whole row of the shell, else only its two ends (x = c ± r).
+        const std::int32_t x0 = face ? std::max(c[0] - r, lo[0]) : c[0] - r;
+        const std::int32_t x1 = face ? std::min(c[0] + r, hi[0]) : c[0] + r;
+        const std::int32_t dx = face ? 1 : std::max(2 * r, 1);
+        for (std::int32_t x = x0; x <= x1; x += dx) {
+          if (x < lo[0] || x > hi[0]) continue;
+          if (face && ++visited > budget) {  // (a row's ends are its own count)
             ++nn_brute_;
             return nearest_brute(tree, q);
           }
-          const Cell& cell =
-              grid_[tree][static_cast<std::uint32_t>((z * dims_[1] + y) * dims_[0] + x)];
+          const Cell& cell = grid_[tree][static_cast<std::uint32_t>((z * dims_[1] + y) * dims_[0] + x)];
           if (cell.stamp != stamp_) continue;
           for (std::int32_t id = cell.head; id >= 0; id = nodes_[id].next) {
             const double d = (nodes_[id].p - q).squaredNorm();

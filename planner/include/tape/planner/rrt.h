@@ -8,9 +8,11 @@
 //    the new node (repeated steps until reached or trapped); the trees swap roles every iteration;
 //  - nearest neighbour: a uniform grid over the bounds (one cell list per tree, cleared by a
 //    generation stamp in O(1)), searched in shells of growing Chebyshev radius until the best
-//    distance found is within the searched radius; when the shells would visit more cells than
-//    the tree has nodes it falls back to brute force. Both give the same node (ties: lowest
-//    index), so results do not depend on the switch.
+//    distance found is within the searched radius; the shells are clipped to the box of the
+//    tree's occupied cells (a sample far from a small tree skips the empty shells between); a
+//    tree of at most kBruteNodes nodes, or shells that would visit more cells than the tree has
+//    nodes, go to brute force. All give the same node (ties: lowest index), so results do not
+//    depend on the switch.
 // Randomness only from the caller's rt::Rng (seed it from, e.g., (mission seed, cycle, query)):
 // same inputs and seed, same path, bit for bit.
 //
@@ -101,6 +103,8 @@ class RrtRope {
   // O(nodes).
   std::int32_t nearest(int tree, const Vec3& q, bool brute) const;
   std::uint32_t tree_size(int tree) const { return tree_count_[tree]; }
+  // Trees this small are searched by brute force: cheaper than a shell of cells.
+  static constexpr std::uint32_t kBruteNodes = 16;
 
  private:
   struct Node {
@@ -133,6 +137,8 @@ class RrtRope {
   Aabb bounds_{};
   double cell_ = 1.0;
   std::int32_t dims_[3] = {1, 1, 1};
+  std::int32_t box_lo_[2][3] = {};  // per tree: the box of its nodes' cells
+  std::int32_t box_hi_[2][3] = {};
   mutable std::uint32_t nn_brute_ = 0;
   GridSearch grid_search_;
 };
