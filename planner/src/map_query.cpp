@@ -132,11 +132,10 @@ bool PlannerMap::View::triangle_free(const Vec3& a, const Vec3& b, const Vec3& c
   const double edge = std::sqrt(std::fmin(lab, std::fmin(lbc, lca)));
   const int n = static_cast<int>(std::ceil(edge / (0.5 * m_.grid_.resolution)));
   if (!segment_free(*apex, *u) || !segment_free(*apex, *v)) return false;
-  for (int k = 1; k < n; ++k) {
-    const Vec3 p = *u + (*v - *u) * (static_cast<double>(k) / n);
-    if (!segment_free(*apex, p)) return false;
-  }
-  return segment_free(*u, *v);
+  const bool fan = coarse_to_fine(n, [&](int k) {
+    return segment_free(*apex, *u + (*v - *u) * (static_cast<double>(k) / n));
+  });
+  return fan && segment_free(*u, *v);
 }
 
 }  // namespace tape::planner

@@ -72,11 +72,9 @@ class GridView final : public planner::CollisionSpace {
     }
     if (!segment_free(*u, *v) || !segment_free(*apex, *u) || !segment_free(*apex, *v)) return false;
     const int n = static_cast<int>(std::ceil(std::sqrt(shortest) / (0.5 * w_.grid().resolution)));
-    for (int k = 1; k < n; ++k) {
-      const Vec3 p = *u + (*v - *u) * (static_cast<double>(k) / n);
-      if (!segment_free(*apex, p)) return false;
-    }
-    return true;
+    return planner::coarse_to_fine(n, [&](int k) {
+      return segment_free(*apex, *u + (*v - *u) * (static_cast<double>(k) / n));
+    });
   }
   Aabb bounds() const override { return w_.grid().bounds(); }
   double resolution() const override { return w_.grid().resolution; }

@@ -35,6 +35,21 @@ inline Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
   return a + t * ab;
 }
 
+// Calls visit(k) for k = 1 … n − 1 in the order of a bisection (n/2 first, then the quarters,
+// the eighths, …), each k once, and stops at the first false; returns false if it stopped.
+// A fan test's rays in this order hit a blocked stretch after about n / its width rays wherever it
+// lies, not after its distance from one end; the result is the same in any order. O(n), no heap.
+template <typename Visit>
+bool coarse_to_fine(int n, Visit&& visit) {
+  if (n <= 1) return true;
+  int top = 1;
+  while (2 * top < n) top *= 2;  // the largest power of two below n
+  for (int s = top; s >= 1; s /= 2)
+    for (int k = s; k < n; k += 2 * s)  // the odd multiples of s
+      if (!visit(k)) return false;
+  return true;
+}
+
 // A fold: a string through a, p, b turns back at p by more than 150° (its legs p→a and p→b
 // less than 30° apart). A taut string rests in a fold only on an obstacle inside that narrow
 // angle, and an obstacle of at least one voxel that holds the fold at p reaches into the angle
