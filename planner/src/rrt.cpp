@@ -167,7 +167,7 @@ std::int32_t RrtRope::nearest(int tree, const Vec3& q, bool brute) const {
         const std::int32_t dx = face ? 1 : std::max(2 * r, 1);
         for (std::int32_t x = x0; x <= x1; x += dx) {
           if (x < lo[0] || x > hi[0]) continue;
-          if (face && ++visited > budget) {  // (a row's ends are its own count)
+          if (face && ++visited > budget) {  // (off the faces, the row's count covers its two ends)
             ++nn_brute_;
             return nearest_brute(tree, q);
           }

@@ -3,6 +3,7 @@
 // their defined failures, determinism, no heap.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -67,6 +68,25 @@ std::vector<Vec3> loop_around_pillar() {
 }
 
 }  // namespace
+
+// The fan tests' ray order: every k in 1 … n − 1 once, bisection order, stopping at the first
+// false.
+TEST(Geometry, CoarseToFineVisitsEachOnceAndStops) {
+  for (int n = -1; n <= 130; ++n) {
+    std::vector<int> seen;
+    EXPECT_TRUE(planner::coarse_to_fine(n, [&](int k) { seen.push_back(k); return true; }));
+    std::vector<int> sorted = seen;
+    std::sort(sorted.begin(), sorted.end());
+    ASSERT_EQ(sorted.size(), static_cast<std::size_t>(std::max(n - 1, 0))) << n;
+    for (std::size_t i = 0; i < sorted.size(); ++i) ASSERT_EQ(sorted[i], static_cast<int>(i) + 1) << n;
+    if (n == 9) {
+      EXPECT_EQ(seen, (std::vector<int>{8, 4, 2, 6, 1, 3, 5, 7}));
+    }
+  }
+  int calls = 0;
+  EXPECT_FALSE(planner::coarse_to_fine(100, [&](int k) { ++calls; return k != 32; }));
+  EXPECT_EQ(calls, 2);  // 64, then 32: stopped
+}
 
 TEST(Path, LengthDensifyAndFree) {
   const std::vector<Vec3> p{Vec3(0, 0, 0), Vec3(3, 0, 0), Vec3(3, 4, 0)};

@@ -43,7 +43,7 @@ template <typename Visit>
 bool coarse_to_fine(int n, Visit&& visit) {
   if (n <= 1) return true;
   int top = 1;
-  while (2 * top < n) top *= 2;  // the largest power of two below n
+  while (top <= (n - 1) / 2) top *= 2;  // the largest power of two below n (no overflow)
   for (int s = top; s >= 1; s /= 2)
     for (int k = s; k < n; k += 2 * s)  // the odd multiples of s
       if (!visit(k)) return false;
