@@ -338,6 +338,9 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
     const LocalPlan& lp = local_.plan(map_, tether_, pos, target, rth, config_.seed ^ (diag_.local_cycles << 20),
                                       rth ? way_home() : global_.roadmap().nodes());
     ++diag_.replans;
+    diag_.predictions += lp.predictions;
+    diag_.predictions_shared += lp.predictions_shared;
+    diag_.predictions_pruned += lp.predictions_pruned;
     out_.replanned = true;
     need_plan_ = false;
     map_changed_ = false;
@@ -364,6 +367,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
       } else {
         // Set the goal aside; the global cycle picks another one.
         ++diag_.goals_set_aside;
+        if (lp.goal_unreachable) ++diag_.goals_unreachable;
         if (lp.beyond_tether) {
           ++diag_.goals_beyond_tether;
           ++tether_asides_;

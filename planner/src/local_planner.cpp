@@ -58,6 +58,7 @@ bool LocalPlanner::rope_query(const PlannerMap& map, const Vec3& a, const Vec3& 
   ++result_.rrt_queries;
   rt::Rng rng(seed, stream);
   const RrtResult r = rrt_.plan_path(map.xi(), a, b, rng, out, config_.rrt);
+  last_no_path_ = r.grid && r.grid_result.status == GridSearchStatus::kNoPath;
   if (!r.ok()) ++result_.rrt_failures;
   if (r.ok() && r.grid) ++result_.rrt_grid_paths;
   return r.ok();
@@ -82,6 +83,7 @@ bool LocalPlanner::snap(const PlannerMap& map, const Vec3& p, Vec3* out) const {
 }
 
 void LocalPlanner::score(const PlannerMap& map, const TetherModel& tether, PathOption o) {
+  ++result_.predictions;
   score_path(map, tether, paths_[static_cast<int>(o)].span(), result_.options[static_cast<int>(o)]);
 }
 
@@ -110,6 +112,31 @@ void LocalPlanner::score_path(const PlannerMap& map, const TetherModel& tether, 
         config_.k4 * static_cast<double>(s.end_contacts);
   s.over = config_.options && s.max_length > config_.l_max;
   if (!pr.ok) s.ok = false;
+}
+
+bool LocalPlanner::prunable(const TetherModel& tether, int o, bool rth, bool retrace) {
+  const auto p = paths_[o].span();
+  if (!config_.prune_predictions || p.size() < 2 || (retrace && o == static_cast<int>(PathOption::kHGt))) return false;
+  if (config_.k1 < 0.0 || config_.k2 < 0.0 || config_.k3 < 0.0 || config_.k4 < 0.0) return false;  // no bound
+  // The best scored so far, as the choice below ranks them (T^t_CPG, the one option the choice
+  // may skip, is the last, so never the best before another).
+  const OptionScore* best = nullptr;
+  for (int e = 0; e < o; ++e) {
+    const OptionScore& s = result_.options[e];
+    if (s.built && s.ok && (!best || ranks_before(s, *best, rth))) best = &s;
+  }
+  if (!best || (rth ? !recovers(*best, rth) : best->over)) return false;
+  OptionScore& s = result_.options[o];
+  s.cost = path_length(p);
+  const double chord = (p[p.size() - 1] - tether.home()).norm();
+  const double lb = config_.k1 * s.cost + config_.k2 * std::max(tether.length(), chord) + config_.k3 * chord +
+                    config_.k4;
+  // (A relative 1e-9 below the bound: the prediction's sums round differently.)
+  if (lb * (1.0 - 1e-9) < best->f) return false;
+  s.ok = false;
+  s.pruned = true;
+  s.f = lb;
+  return true;
 }
 
 bool LocalPlanner::loop_contractible(const PlannerMap& map, std::span<const Vec3> bridge) {
@@ -177,6 +204,10 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
   OptionScore& g = result_.options[static_cast<int>(PathOption::kG)];
   g.built = true;
   rope_query(map, current, goal, seed, stream(PathOption::kG), paths_[0]);
+  // T_G's trees missed and its grid search ran dry: no chain of free cells joins the drone to the
+  // goal, so none through home either, and τ2 (a full RRT and grid search from home, 40–60 ms on
+  // stope-large) is not tried. The options through home and the contacts, which end with τ2, fail.
+  result_.goal_unreachable = !rth && last_no_path_;
   const bool one_contact = contacts.size() == 1;
   if (!config_.options || (one_contact && rth)) {  // lines 2-3 (and the baselines)
     score(map, tether, PathOption::kG);
@@ -187,7 +218,7 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
     if (rth) {
       tau2_.push_back(home);
     } else {
-      tau2_ok = rope_query(map, home, goal, seed, stream(PathOption::kHG) + 1, tau2_);
+      tau2_ok = !result_.goal_unreachable && rope_query(map, home, goal, seed, stream(PathOption::kHG) + 1, tau2_);
       if (tau2_ok) result_.from_home_length = path_length(tau2_.span());
     }
     // Lines 5-8: T_HG and T^t_HG through home.
@@ -251,6 +282,8 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
       if (same >= 0) {
         result_.options[o] = result_.options[same];
         ++result_.predictions_shared;
+      } else if (prunable(tether, o, rth, retrace)) {
+        ++result_.predictions_pruned;
       } else {
         score(map, tether, static_cast<PathOption>(o));
       }

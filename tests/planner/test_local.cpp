@@ -32,11 +32,11 @@ struct Planner {
 };
 
 // The tether model flown along the polyline in 0.1 m steps.
-void wind(TetherModel& tether, const Hall& h, std::span<const Vec3> flight) {
+void wind(TetherModel& tether, const PlannerMap& map, std::span<const Vec3> flight) {
   for (std::size_t i = 1; i < flight.size(); ++i) {
     const Vec3 a = flight[i - 1], q = flight[i];
     const int n = static_cast<int>(std::ceil((q - a).norm() / 0.1));
-    for (int k = 1; k <= n; ++k) tether.update(h.map.obstacles(), a + (q - a) * (static_cast<double>(k) / n));
+    for (int k = 1; k <= n; ++k) tether.update(map.obstacles(), a + (q - a) * (static_cast<double>(k) / n));
   }
 }
 
@@ -71,7 +71,7 @@ TEST(LocalPlanner, TheWayHomeUnwindsAPillar) {
   const Vec3 home(2, 6, 2);
   p.tether.reset(home);
   const Vec3 flight[] = {home, Vec3(10, 3, 2), Vec3(13, 3, 2), Vec3(13, 9, 2), Vec3(10, 9, 2), Vec3(4, 8, 2)};
-  wind(p.tether, h, flight);
+  wind(p.tether, h.map, flight);
   const Vec3 at = flight[std::size(flight) - 1];
   ASSERT_GT(p.tether.length(), 15.0);
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
@@ -95,7 +95,7 @@ TEST(LocalPlanner, AnOptionThatCannotReachTheGoalFails) {
   const Vec3 home(2, 6, 2);
   p.tether.reset(home);
   const Vec3 flight[] = {home, Vec3(10, 3, 2), Vec3(13, 3, 2), Vec3(13, 9, 2)};
-  wind(p.tether, h, flight);
+  wind(p.tether, h.map, flight);
   ASSERT_GT(p.tether.contact_count(), 1u) << "the contact options are built";
   const Vec3 at = flight[std::size(flight) - 1];
   const LocalPlan& no = p.local.plan(h.map, p.tether, at, Vec3(10, 6, 2), false, 1);
@@ -146,4 +146,80 @@ TEST(LocalPlanner, ExploringBeyondLMaxIsRefused) {
   c.options = false;  // the T_G-only baselines fly unconstrained, as in the paper
   p.local.set_config(c);
   EXPECT_TRUE(p.local.plan(h.map, p.tether, home, goal, false, 1).ok);
+}
+
+// Leaving out the predictions of options that cannot be chosen changes no choice: flown out round
+// the pillar to several places, exploring to goals on both sides and coming home, with and without
+// a tight L_MAX, the plan with pruning equals the plan with every option predicted, and each
+// pruned option's bound is at most the f its prediction gives.
+TEST(LocalPlanner, PruningPredictionsChangesNoChoice) {
+  Hall h;
+  Planner on, off;
+  const Vec3 home(2, 6, 2);
+  const Vec3 flights[][4] = {{home, Vec3(10, 3, 2), Vec3(13, 3, 2), Vec3(13, 9, 2)},
+                             {home, Vec3(10, 9, 2), Vec3(13, 9, 2), Vec3(13, 3, 2)},
+                             {home, Vec3(5, 2, 2), Vec3(15, 2, 2), Vec3(18, 6, 2)},
+                             {home, Vec3(10, 3, 1), Vec3(12, 4, 3), Vec3(12, 8, 1)}};
+  const Vec3 goals[] = {Vec3(17, 9, 2), Vec3(4, 10, 2), Vec3(18, 2, 3), Vec3(8, 8, 1), home};
+  std::uint64_t pruned = 0, cases = 0;
+  for (const double l_max : {1e9, 20.0})
+    for (const auto& flight : flights)
+      for (const Vec3& goal : goals)
+        for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+          LocalConfig c = on.local.config();
+          c.l_max = l_max;
+          on.local.set_config(c);
+          c.prune_predictions = false;
+          off.local.set_config(c);
+          for (Planner* p : {&on, &off}) {
+            p->tether.reset(home);
+            wind(p->tether, h.map, flight);
+          }
+          const Vec3 at = flight[3];
+          const bool rth = goal == home;
+          const LocalPlan& a = on.local.plan(h.map, on.tether, at, goal, rth, seed, flight);
+          const LocalPlan& b = off.local.plan(h.map, off.tether, at, goal, rth, seed, flight);
+          ++cases;
+          ASSERT_EQ(b.predictions_pruned, 0u);
+          pruned += a.predictions_pruned;
+          EXPECT_EQ(a.ok, b.ok) << cases;
+          EXPECT_EQ(a.beyond_tether, b.beyond_tether) << cases;
+          if (!a.ok || !b.ok) continue;
+          EXPECT_EQ(a.chosen, b.chosen) << cases;
+          EXPECT_EQ(a.options[static_cast<int>(a.chosen)].f, b.options[static_cast<int>(b.chosen)].f) << cases;
+          for (int o = 0; o < kPathOptions; ++o)
+            if (a.options[o].pruned) {
+              EXPECT_TRUE(b.options[o].ok) << cases;
+              EXPECT_LE(a.options[o].f, b.options[o].f) << cases << " " << o;
+            }
+        }
+  EXPECT_GT(pruned, 10u) << "the cases exercise the pruning";
+}
+
+// Exploring to a goal in a free pocket sealed off in the rock: T_G's trees miss, its grid search
+// runs dry (no chain of free cells), and τ2 from home is not tried — it would cost a second full
+// RRT and grid search for an answer already known. The goal fails as unreachable, not beyond the
+// tether.
+TEST(LocalPlanner, AGoalCutOffFromTheDroneIsNotTriedFromHome) {
+  test::MapFixture m(test::box_limits(20, 12, 4, 0.25, 0.5));
+  m.fill(Vec3(0, 0, 0), Vec3(20, 12, 4), Occupancy::kOccupied);
+  m.fill(Vec3(0.3, 0.3, 0.3), Vec3(13.7, 11.7, 3.7), Occupancy::kFree);
+  m.fill(Vec3(15.3, 3.3, 0.3), Vec3(19.7, 8.7, 3.7), Occupancy::kFree);  // the pocket, behind 1.6 m of rock
+  Planner p;
+  const Vec3 home(2, 6, 2), at(10, 3, 2), pocket(17.5, 6, 2);
+  p.tether.reset(home);
+  const Vec3 flight[] = {home, at};
+  wind(p.tether, m.map, flight);
+  ASSERT_TRUE(m.map.xi().point_free(pocket));
+  const LocalPlan& no = p.local.plan(m.map, p.tether, at, pocket, false, 1);
+  EXPECT_FALSE(no.ok);
+  EXPECT_TRUE(no.goal_unreachable);
+  EXPECT_FALSE(no.beyond_tether);
+  EXPECT_EQ(no.rrt_queries, 1u) << "T_G only: τ2 and the ways through home were not tried";
+  EXPECT_GT(no.from_home_length, 1e299);
+  // A goal in the hall, out of the drone's sight: reachable, and τ2 is built.
+  const LocalPlan& yes = p.local.plan(m.map, p.tether, at, Vec3(12, 10, 2), false, 1);
+  EXPECT_TRUE(yes.ok);
+  EXPECT_FALSE(yes.goal_unreachable);
+  EXPECT_LT(yes.from_home_length, 1e299);
 }

@@ -384,6 +384,10 @@ void FlightCore::fill_output(link::Output& o, Step cycle, std::uint32_t step_seq
   for (int i = 0; i < 5; ++i) w.option_chosen[i] = d.option_chosen[i];
   w.map_changes = d.map_changes;
   w.setpoints_truncated = d.setpoints_truncated;
+  w.goals_unreachable = d.goals_unreachable;
+  w.predictions = d.predictions;
+  w.predictions_shared = d.predictions_shared;
+  w.predictions_pruned = d.predictions_pruned;
   w.contacts_max = d.contacts_max;
   o.setpoint_count = static_cast<std::uint16_t>(p.setpoints.size());
   for (std::size_t i = 0; i < p.setpoints.size(); ++i)

@@ -348,6 +348,10 @@ std::size_t encode(const Output& m, std::uint32_t seq, std::uint8_t* buf, std::s
   w.u64(d.map_changes);
   w.u64(d.setpoints_truncated);
   w.u64(d.sorties);
+  w.u64(d.goals_unreachable);
+  w.u64(d.predictions);
+  w.u64(d.predictions_shared);
+  w.u64(d.predictions_pruned);
   w.u32(d.contacts_max);
   w.u16(m.setpoint_count);
   w.u16(0);
@@ -393,6 +397,10 @@ DecodeError decode(const std::uint8_t* p, std::size_t n, Output* m) {
   d.map_changes = r.u64();
   d.setpoints_truncated = r.u64();
   d.sorties = r.u64();
+  d.goals_unreachable = r.u64();
+  d.predictions = r.u64();
+  d.predictions_shared = r.u64();
+  d.predictions_pruned = r.u64();
   d.contacts_max = r.u32();
   m->setpoint_count = r.u16();
   r.reserved(2);

@@ -258,6 +258,10 @@ class FcEndpoint final : public PlannerEndpoint {
     for (int i = 0; i < planner::kPathOptions; ++i) diag_.option_chosen[i] = d.option_chosen[i];
     diag_.map_changes = d.map_changes;
     diag_.setpoints_truncated = d.setpoints_truncated;
+    diag_.goals_unreachable = d.goals_unreachable;
+    diag_.predictions = d.predictions;
+    diag_.predictions_shared = d.predictions_shared;
+    diag_.predictions_pruned = d.predictions_pruned;
     diag_.contacts_max = d.contacts_max;
   }
 

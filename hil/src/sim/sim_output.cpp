@@ -70,8 +70,10 @@ nlohmann::json to_json(const MissionResult& r) {
   j["goals_set_aside"] = d.goals_set_aside;
   j["goals_not_cleared"] = d.goals_not_cleared;
   j["goals_beyond_tether"] = d.goals_beyond_tether;
+  j["goals_unreachable"] = d.goals_unreachable;
   j["way_home_overflows"] = d.way_home_overflows;
   j["sorties"] = d.sorties;
+  j["predictions"] = {{"run", d.predictions}, {"shared", d.predictions_shared}, {"pruned", d.predictions_pruned}};
   if (r.can)
     j["can"] = {{"holds", r.can_holds}, {"return_homes", r.can_return_homes}, {"reasons", r.can_reasons}};
   if (!r.fc.empty())

@@ -116,9 +116,13 @@ struct ExplorerDiagnostics {
   std::uint64_t goals_set_aside = 0;   // no path found
   std::uint64_t goals_not_cleared = 0; // reached, but the cluster stayed
   std::uint64_t goals_beyond_tether = 0; // … of goals_set_aside: every path there needs more than l_max
+  std::uint64_t goals_unreachable = 0;   // … of goals_set_aside: no chain of free cells there (LocalPlan)
   std::uint64_t way_home_overflows = 0;  // the way home's vias full: its progress given up (kMaxVias)
   std::uint64_t sorties = 1;             // flights out from home (ExplorerConfig::max_sorties)
   std::uint64_t option_chosen[kPathOptions] = {};
+  // The local planner's tether predictions (LocalPlan): run, reused from an identical option, and
+  // left out because the option could not be chosen.
+  std::uint64_t predictions = 0, predictions_shared = 0, predictions_pruned = 0;
   std::uint64_t map_changes = 0;
   std::uint64_t setpoints_truncated = 0;
   std::uint32_t contacts_max = 1;

@@ -32,6 +32,21 @@
 // predictions flicker (0 m, then 79 m at home for the same retrace), and the least f among
 // options that all come home wound leads round the clutter the other way.
 //
+// An option is scored (its tether predicted) only if it could still be chosen. Before the
+// prediction, f ≥ k1·c + k2·max(L_now, |end − home|) + k3·|end − home| + k4 (the prediction starts
+// from the current length, a tether is never shorter than the chord from home, and home is a
+// contact). If that bound is not below the f of the best option scored so far, and that option
+// is within l_max (exploring) or brings the tether home (on the way home), the option could not
+// rank before it, and is left unpredicted (pruned). The retrace is always scored: its own rules
+// apply. The choice is the same as with every option scored; a 100–150 m detour home's
+// prediction is the cycle's longest step while exploring (stope-large).
+//
+// Exploring, when T_G's RRT-Connect misses and its grid search then proves the goal cut off from
+// the drone (no chain of free cells: kNoPath, not the search's bound), τ2 is not tried and the
+// options that end with it fail: a way through home would join the drone's cell to the goal's.
+// (In the grid's terms: RRT segments can join cells the 6-connected centres do not. Such a goal
+// is set aside like any goal with no path, and comes back after its aside time.)
+//
 // Pure and deterministic: RRT randomness from rt::Rng(seed, option) streams. Memory: fixed path
 // buffers from the plan. Time: up to 4 + contacts RRT-Rope queries, 2 rope shortcuts, 2 tether
 // shortcuts and 5 tether predictions per call; each bounded by its own limits.
@@ -80,6 +95,9 @@ struct LocalConfig {
   // Tether predictions fly each option in steps of this many voxels (the sweeps between steps are
   // still checked whole, so a coarser step costs precision of the contact positions, not homotopy).
   double predict_step_voxels = 4.0;
+  // Options that could not be chosen are not predicted (the file comment). False: every option is
+  // (the same choice, slower; for tests and measurement).
+  bool prune_predictions = true;
 };
 
 struct OptionScore {
@@ -91,6 +109,9 @@ struct OptionScore {
   std::uint32_t end_contacts = 0;
   double f = 0.0;
   bool over = false;        // max_length > LocalConfig::l_max (with the options; counts only exploring)
+  // Not predicted: a lower bound on its f (in f; ok false) already lost to an option scored
+  // before it, so it could not be chosen (LocalPlanner::plan, "pruned").
+  bool pruned = false;
 };
 
 struct LocalPlan {
@@ -101,9 +122,14 @@ struct LocalPlan {
   std::uint32_t rrt_failures = 0;
   std::uint32_t rrt_grid_paths = 0;  // queries the trees missed and the grid search answered
   std::uint32_t snap_failures = 0;  // contact points without a Ξ^E stand-in: T_CPG not built
+  std::uint32_t predictions = 0;          // tether predictions run (one per option scored)
   std::uint32_t predictions_shared = 0;  // options identical to an earlier one: its score reused
+  std::uint32_t predictions_pruned = 0;  // options whose f could not beat the best so far: not predicted
   std::uint32_t retrace_failures = 0;    // on the way home: the reversed flight could not be used
   bool beyond_tether = false;  // not ok because every option found needs more than l_max
+  // Exploring: T_G's grid search found no chain of free cells to the goal (GridSearchStatus::
+  // kNoPath, not its bound), so τ2 and the options that end with it were not tried (not ok).
+  bool goal_unreachable = false;
   // Exploring: the length of τ2 = RRT-Rope(home, goal), the most tether a flight from home to
   // the goal needs (a string flown along a path from its end is never longer than the path);
   // infinite if τ2 was not built.
@@ -148,6 +174,8 @@ class LocalPlanner {
   bool append(Path& dst, std::span<const Vec3> src);
   void score(const PlannerMap& map, const TetherModel& tether, PathOption o);
   void score_path(const PlannerMap& map, const TetherModel& tether, std::span<const Vec3> p, OptionScore& s);
+  // Option o cannot rank before the best of the options scored before it (see the file comment).
+  bool prunable(const TetherModel& tether, int o, bool rth, bool retrace);
   bool snap(const PlannerMap& map, const Vec3& p, Vec3* out) const;
   // The bridge (a path from a to b) goes round obstacles the way the chord a→b does. Uses scratch_.
   bool loop_contractible(const PlannerMap& map, std::span<const Vec3> bridge);
@@ -163,6 +191,7 @@ class LocalPlanner {
   TetherModel scratch_;
   TetherModel shortcut_model_;
   LocalPlan result_{};
+  bool last_no_path_ = false;  // the last rope_query's grid search ran dry (GridSearchStatus::kNoPath)
 };
 
 }  // namespace tape::planner
