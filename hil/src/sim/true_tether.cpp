@@ -16,8 +16,17 @@ void TrueTether::reset(const Vec3& home) {
   p_.assign(1, home);
   p_.reserve(64);
   cursor_ = 1;
+  detour_i_ = 1;
+  detour_k_ = 0;
   length_ = max_length_ = 0;
   stats_ = TrueTetherStats{};
+}
+
+void TrueTether::assign(const std::vector<Vec3>& polyline) {
+  if (polyline.empty()) return;
+  reset(polyline.front());
+  p_ = polyline;
+  update_length();
 }
 
 std::vector<Vec3> TrueTether::contacts() const {
@@ -125,6 +134,42 @@ bool TrueTether::slide(std::size_t i, int* budget) {
   return false;
 }
 
+bool TrueTether::detour_release(std::size_t i, int* k, int* budget) {
+  if (i < 1 || i + 1 >= p_.size()) return false;
+  const double res = space_.resolution();
+  while (*k < kDetours && *budget > 0) {
+    // Candidate k: a run of n = k / 78 + 1 vertices from i, moved to w = p[i] + (1, 2 or 4 voxels)
+    // along one of the 26 grid directions (the centre, 13, of the 3×3×3 block skipped).
+    const std::size_t n = static_cast<std::size_t>(*k / 78 + 1);
+    const int r = *k % 78 / 26, d = *k % 26, c = d < 13 ? d : d + 1;
+    const std::size_t j = i + n - 1;  // the run's last vertex
+    bool run = j + 1 < p_.size();
+    for (std::size_t m = i + 1; m <= j && run; ++m) run = (p_[m] - p_[i]).norm() <= 4.0 * res;
+    if (!run) {  // no such run here: the next run length
+      *k = static_cast<int>(n) * 78;
+      continue;
+    }
+    ++*k;
+    const Vec3 u = Vec3(c % 3 - 1, c / 3 % 3 - 1, c / 9 - 1).normalized();
+    const Vec3 w = p_[i] + (static_cast<double>(1 << r) * res) * u;
+    if (!space_.point_free(w)) continue;
+    // The run drawn to w sweeps the fan from w over it (the short triangles first), and w then
+    // comes off over the chord triangle.
+    bool ok = true;
+    for (std::size_t m = i; m < j && ok; ++m) ok = *budget > 0 && tri(p_[m], p_[m + 1], w, budget);
+    ok = ok && *budget > 0 && tri(p_[j], p_[j + 1], w, budget) && *budget > 0 && tri(p_[i - 1], p_[i], w, budget) &&
+         *budget > 0 && tri(p_[i - 1], w, p_[j + 1], budget);
+    if (ok) {
+      p_.erase(p_.begin() + static_cast<long>(i), p_.begin() + static_cast<long>(j + 1));
+      stats_.removed += n;
+      ++stats_.detours;
+      *k = 0;
+      return true;
+    }
+  }
+  return false;
+}
+
 void TrueTether::update_length() {
   double l = 0;
   for (std::size_t k = 1; k < p_.size(); ++k) l += (p_[k] - p_[k - 1]).norm();
@@ -153,6 +198,21 @@ void TrueTether::step(const Vec3& drone) {
     if (slide(i, &budget)) relax_back(i - 1, &budget);
   }
   if (budget <= 0) ++stats_.out_of_budget;
+  // Detours, on their own budget: one vertex at a time, its candidates over as many steps as they
+  // take (a vertex that moved meanwhile is tried where it is now).
+  if (cfg_.detour_checks > 0 && p_.size() > 2) {
+    int dbudget = cfg_.detour_checks;
+    if (detour_i_ < 1 || detour_i_ + 1 >= p_.size()) {
+      detour_i_ = 1;
+      detour_k_ = 0;
+    }
+    if (detour_release(detour_i_, &detour_k_, &dbudget)) {
+      relax_back(detour_i_ - 1, &dbudget);
+    } else if (detour_k_ >= kDetours) {
+      ++detour_i_;
+      detour_k_ = 0;
+    }
+  }
   update_length();
 }
 
@@ -163,6 +223,11 @@ void TrueTether::settle(int checks) {
     for (std::size_t i = p_.size() - 2; i >= 1 && budget > 0; --i) {
       slide(i, &budget);  // a removal leaves i - 1 where it was
     }
+    if (cfg_.detour_checks > 0)
+      for (std::size_t i = p_.size() - 2; i >= 1 && budget > 0; --i) {
+        int k = 0;
+        detour_release(i, &k, &budget);
+      }
     update_length();
     if (before - length_ < 1e-6) break;
   }
