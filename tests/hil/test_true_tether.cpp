@@ -1,6 +1,7 @@
 // The true taut tether against analytic taut lengths: a wrap around one box edge (level and with a
 // height difference: the unfolded length), two edges, unwrapping on the way back, and a pocket
-// entered and left (errors printed), and random flights among walls flown back, which must unwind.
+// entered and left (errors printed), and random flights among walls flown back, which must unwind;
+// against the exact taut string on pillar halls; and two hooks read off missions, which must come off.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -35,6 +36,16 @@ double cpu_s() {
 // A 20 × 20 × 6 m room with a 4 × 4 m column from floor to ceiling, corner at (8, 8).
 std::unique_ptr<World> column_room(double res) {
   return tape::test::box_world(Vec3(20, 20, 6), res, Vec3(4, 10, 3), {{Vec3(8, 8, -1), Vec3(12, 12, 7)}});
+}
+
+// A built-in world (the hooks below were read off its missions).
+std::unique_ptr<World> builtin(const char* name, int seed) {
+  WorldOptions o;
+  o.seed = static_cast<std::uint64_t>(seed);
+  std::string err;
+  auto w = make_world(name, o, &err);
+  EXPECT_TRUE(w) << name << ": " << err;
+  return w;
 }
 
 }  // namespace
@@ -296,11 +307,8 @@ TEST(TrueTether, PillarHallsAgainstTheExactTautString) {
 // flight: the mission's positions once a second from t = 1100 s to 1162 s, from the tether's
 // contact at (24.50, 2.18, 4.75), which holds nothing after it.
 TEST(TrueTether, AVertexInAStepOfTheRockComesOff) {
-  WorldOptions o;
-  o.seed = 3;
-  std::string err;
-  auto w = make_world("stope-large", o, &err);
-  ASSERT_TRUE(w) << err;
+  auto w = builtin("stope-large", 3);
+  ASSERT_TRUE(w);
   const Vec3 from(24.5003, 2.1779, 4.7499);
   const double flight[][3] = {
       {72.22, 9.50, 33.07}, {72.51, 8.56, 33.26}, {72.80, 7.62, 33.45}, {73.09, 6.68, 33.63},
@@ -349,11 +357,8 @@ TEST(TrueTether, AVertexInAStepOfTheRockComesOff) {
 // the planner's model let go. Settling that string (read off the mission) without the detours it
 // stays; with them the run is drawn off the knob's tip and the string straightens.
 TEST(TrueTether, AFoldRoundAKnobsTipComesOff) {
-  WorldOptions o;
-  o.seed = 4;
-  std::string err;
-  auto w = make_world("stope-incline", o, &err);
-  ASSERT_TRUE(w) << err;
+  auto w = builtin("stope-incline", 4);
+  ASSERT_TRUE(w);
   const std::vector<Vec3> hooked = {Vec3(0, 0, 2), Vec3(8.57665, -1.75410, 3.75412), Vec3(8.75004, -1.82736, 3.75003),
                                     Vec3(8.75000, -1.74996, 3.70015), Vec3(-0.45792, -0.11000, 1.89607)};
   const double chord = (hooked.back() - hooked.front()).norm();

@@ -59,7 +59,7 @@ struct TrueTetherStats {
   std::uint64_t slides = 0;        // accepted vertex moves
   std::uint64_t pushes = 0;        // vertices stepped off a face (see slide())
   std::uint64_t span_folds = 0;    // folds over a run of vertices released (release_span())
-  std::uint64_t detours = 0;       // vertices released by a short move first (detour_release())
+  std::uint64_t detours = 0;       // vertices or folds released by a short move first (detour_release())
   std::uint64_t out_of_budget = 0; // steps that used their whole budget
 };
 
@@ -93,8 +93,8 @@ class TrueTether {
   bool tri(const Vec3& a, const Vec3& b, const Vec3& c, int* budget);
   void relax_back(std::size_t from, int* budget);
   bool slide(std::size_t i, int* budget);
-  // Tries candidate moves of vertex i from candidate `*k` on while budget lasts; true if the
-  // vertex came off. *k is where to go on next time (kDetours: all tried).
+  // Tries the candidate moves of the runs from vertex i, from candidate `*k` on while budget
+  // lasts; true if a run came off. *k is where to go on next time (kDetours: all tried).
   bool detour_release(std::size_t i, int* k, int* budget);
   static constexpr int kDetours = 234;  // runs of 1–3 vertices × 1, 2, 4 voxels × 26 directions
   void update_length();
