@@ -217,7 +217,7 @@ TEST(LocalPlanner, AGoalCutOffFromTheDroneIsNotTriedFromHome) {
   EXPECT_FALSE(no.beyond_tether);
   EXPECT_EQ(no.rrt_queries, 1u) << "T_G only: τ2 and the ways through home were not tried";
   EXPECT_GT(no.from_home_length, 1e299);
-  // A goal in the hall, out of the drone's sight: reachable, and τ2 is built.
+  // A goal in the hall: reachable, and τ2 is built.
   const LocalPlan& yes = p.local.plan(m.map, p.tether, at, Vec3(12, 10, 2), false, 1);
   EXPECT_TRUE(yes.ok);
   EXPECT_FALSE(yes.goal_unreachable);
