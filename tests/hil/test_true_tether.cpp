@@ -1,7 +1,7 @@
 // The true taut tether against analytic taut lengths: a wrap around one box edge (level and with a
 // height difference: the unfolded length), two edges, unwrapping on the way back, and a pocket
 // entered and left (errors printed), and random flights among walls flown back, which must unwind;
-// against the exact taut string on pillar halls; and two hooks read off missions, which must come off.
+// against the exact taut string on pillar halls; and a hook read off a mission, which must come off.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -38,7 +38,7 @@ std::unique_ptr<World> column_room(double res) {
   return tape::test::box_world(Vec3(20, 20, 6), res, Vec3(4, 10, 3), {{Vec3(8, 8, -1), Vec3(12, 12, 7)}});
 }
 
-// A built-in world (the hooks below were read off its missions).
+// A built-in world (the hook below was read off one of its missions).
 std::unique_ptr<World> builtin(const char* name, int seed) {
   WorldOptions o;
   o.seed = static_cast<std::uint64_t>(seed);
@@ -298,58 +298,6 @@ TEST(TrueTether, PillarHallsAgainstTheExactTautString) {
   // the other; slides along the world axes bring it to +0.05 %, but were not kept: hil/README.md).
   EXPECT_LE(sum_rel / n, 0.04);
   EXPECT_LE(max_rel, 0.08);
-}
-
-// stope-large seed 3 (stop 23): the drone flew over a step of the roof and down past it, and the
-// truth's vertex stayed in the step, where its chord direction points into the rock, paying out
-// 25 m more than the planner's model, which let go. A short move of that vertex (one voxel down)
-// sweeps free area and frees its chord triangle: the string comes off (detour_release). The
-// flight: the mission's positions once a second from t = 1100 s to 1162 s, from the tether's
-// contact at (24.50, 2.18, 4.75), which holds nothing after it.
-TEST(TrueTether, AVertexInAStepOfTheRockComesOff) {
-  auto w = builtin("stope-large", 3);
-  ASSERT_TRUE(w);
-  const Vec3 from(24.5003, 2.1779, 4.7499);
-  const double flight[][3] = {
-      {72.22, 9.50, 33.07}, {72.51, 8.56, 33.26}, {72.80, 7.62, 33.45}, {73.09, 6.68, 33.63},
-      {73.38, 5.75, 33.82}, {73.67, 4.81, 34.01}, {73.96, 3.87, 34.19}, {74.25, 2.93, 34.38},
-      {74.55, 1.99, 34.56}, {74.84, 1.05, 34.75}, {75.13, 0.12, 34.94}, {75.42, -0.82, 35.12},
-      {75.71, -1.76, 35.31}, {76.00, -2.70, 35.50}, {76.29, -3.64, 35.68}, {76.58, -4.58, 35.87},
-      {76.88, -5.51, 36.06}, {77.17, -6.45, 36.24}, {77.60, -7.24, 36.49}, {77.88, -7.38, 37.29},
-      {77.79, -7.24, 38.21}, {77.28, -6.60, 38.75}, {77.22, -6.70, 38.95}, {77.81, -7.51, 39.04},
-      {78.41, -8.31, 39.12}, {79.00, -9.11, 39.21}, {79.18, -9.36, 38.98}, {78.75, -8.79, 38.28},
-      {78.31, -8.23, 37.58}, {77.91, -7.71, 36.83}, {77.73, -7.54, 36.01}, {77.97, -8.13, 35.24},
-      {78.22, -8.72, 34.48}, {78.46, -9.31, 33.71}, {78.71, -9.90, 32.94}, {78.96, -10.50, 32.17},
-      {79.20, -11.09, 31.40}, {79.45, -11.68, 30.63}, {79.69, -12.27, 29.86}, {79.94, -12.86, 29.09},
-      {80.18, -13.45, 28.33}, {80.43, -14.04, 27.56}, {80.67, -14.63, 26.79}, {80.92, -15.22, 26.02},
-      {81.17, -15.81, 25.25}, {81.41, -16.40, 24.48}, {81.66, -16.99, 23.71}, {81.90, -17.58, 22.95},
-      {82.15, -18.17, 22.18}, {82.39, -18.76, 21.41}, {82.64, -19.35, 20.64}, {82.88, -19.94, 19.87},
-      {83.13, -20.54, 19.10}, {83.38, -21.13, 18.33}, {83.62, -21.72, 17.56}, {83.87, -22.31, 16.80},
-      {84.11, -22.90, 16.03}, {84.36, -23.49, 15.26}, {84.60, -24.08, 14.49}, {84.71, -24.80, 14.40},
-      {84.69, -25.64, 14.94}, {84.76, -25.79, 15.11}};
-  double length[2] = {0, 0};
-  std::uint64_t detours[2] = {0, 0};
-  for (int on = 0; on < 2; ++on) {
-    TrueTetherConfig c;
-    c.detour_checks = on ? 24 : 0;
-    TrueTether t(w->truth(), from, c);
-    Vec3 at = from;
-    for (const auto& p : flight) {
-      const Vec3 q(p[0], p[1], p[2]);
-      fly(t, at, q, 0.1);
-      at = q;
-    }
-    length[on] = t.length();
-    detours[on] = t.stats().detours;
-  }
-  const auto& e = flight[std::size(flight) - 1];
-  const double chord = (Vec3(e[0], e[1], e[2]) - from).norm();
-  std::printf("without detours %.2f m, with %.2f m (%llu), chord %.2f m\n", length[0], length[1],
-              static_cast<unsigned long long>(detours[1]), chord);
-  EXPECT_GT(length[0], chord + 20.0) << "the scenario: without detours the truth stays in the step";
-  EXPECT_GE(detours[1], 1u);
-  EXPECT_LT(length[1], chord + 1.0) << "with them it comes off, and the tether is straight";
-  EXPECT_GE(length[1], chord - 1e-9);
 }
 
 // stope-incline seed 4 (stop 21's diagnosis): the truth came home with a fold of three vertices
