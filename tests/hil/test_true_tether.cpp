@@ -1,7 +1,7 @@
 // The true taut tether against analytic taut lengths: a wrap around one box edge (level and with a
 // height difference: the unfolded length), two edges, unwrapping on the way back, and a pocket
 // entered and left (errors printed), and random flights among walls flown back, which must unwind;
-// against the exact taut string on pillar halls; and a hook read off a mission, which must come off.
+// against the exact taut string on pillar halls; and two hooks read off missions, which must come off.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -298,6 +298,56 @@ TEST(TrueTether, PillarHallsAgainstTheExactTautString) {
   // the other; slides along the world axes bring it to +0.05 %, but were not kept: hil/README.md).
   EXPECT_LE(sum_rel / n, 0.04);
   EXPECT_LE(max_rel, 0.08);
+}
+
+// stope-large seed 3 (stop 23): the drone flew over a step of the roof and down past it, and the
+// truth's vertex stayed in the step, where its chord direction points into the rock, paying out
+// 25 m more than the planner's model, which let go. Here the rock within a metre of that vertex
+// (the truth's voxels, copied into a box world so that no world generator is involved: read off
+// the built world, the case came off on x86-64 but not on aarch64) and the string's two legs,
+// cut to 2 m along their directions. Without the detours the vertex stays; with them a move of
+// one voxel sweeps free area and frees the chord triangle, and the string straightens.
+TEST(TrueTether, AVertexInAStepOfTheRockComesOff) {
+  const char* const rock[9][9] = {  // [z][y], x along each string; voxel (0, 0, 0) at (1, 1, 1)
+      {"####.....", ".##......", ".###.....", ".........", ".........", ".........", ".........", ".........", "........."},  // z 0
+      {"####.....", "###......", "####.....", "####.....", ".........", ".........", ".........", ".........", "........."},  // z 1
+      {"####.....", "####.....", "####.....", "####.....", "##.......", ".........", ".........", ".........", "........."},  // z 2
+      {"####.....", "####.....", "####.....", "####.....", "####.....", "##.......", ".....#...", "......###", ".......##"},  // z 3
+      {"####.....", "####.....", "####.....", "####.....", "####.....", "#####....", "######...", "..#######", "...######"},  // z 4
+      {"####.....", "####.....", "####.....", "####.....", "####.....", "#####....", "######...", "#########", "#########"},  // z 5
+      {"####.....", "####.....", "####.....", "####.....", "####.....", "#####....", "######...", "#########", "#########"},  // z 6
+      {"####.....", "###......", "####.....", "####.....", "####.....", "#####....", "#####....", "#####....", "#####...."},  // z 7
+      {".........", ".........", ".........", "#........", "#........", "#........", "##.......", "###......", "###......"},  // z 8
+  };
+  std::vector<hil::Aabb> solids;
+  for (int z = 0; z < 9; ++z)
+    for (int y = 0; y < 9; ++y)
+      for (int x = 0; x < 9; ++x)
+        if (rock[z][y][x] == '#') {
+          const Vec3 lo = Vec3::Constant(1.0) + 0.25 * Vec3(x, y, z);
+          solids.push_back({lo, lo + Vec3::Constant(0.25)});
+        }
+  const Vec3 v(2.0426, 2.2425, 2.0256);  // the vertex in the step
+  const Vec3 a = v + 2.0 * Vec3(-0.84343, 0.15074, -0.51565), d = v + 2.0 * Vec3(0.25179, -0.57854, -0.77581);
+  auto w = tape::test::box_world(Vec3::Constant(4.25), 0.25, a, solids, 0.25);
+  ASSERT_TRUE(w);
+  ASSERT_TRUE(w->truth().segment_free(a, v) && w->truth().segment_free(v, d));
+  const double chord = (d - a).norm();
+  for (int on = 0; on < 2; ++on) {
+    TrueTetherConfig c;
+    c.detour_checks = on ? 24 : 0;
+    TrueTether t(w->truth(), a, c);
+    t.assign({a, v, d});
+    t.settle(20000);
+    SCOPED_TRACE(on);
+    if (on) {
+      EXPECT_LT(t.length(), chord + 1e-6) << "with the detours it comes off, and the tether is straight";
+      EXPECT_EQ(t.contact_count(), 0u);
+      EXPECT_GE(t.stats().detours, 1u);
+    } else {
+      EXPECT_GT(t.length(), chord + 1.0) << "the scenario: without the detours the vertex stays in the step";
+    }
+  }
 }
 
 // stope-incline seed 4 (stop 21's diagnosis): the truth came home with a fold of three vertices
