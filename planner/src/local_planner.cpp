@@ -54,11 +54,11 @@ bool LocalPlanner::init(rt::Carver& c, const LocalLimits& l) {
 }
 
 bool LocalPlanner::rope_query(const PlannerMap& map, const Vec3& a, const Vec3& b, std::uint64_t seed,
-                              std::uint64_t stream, Path& out) {
+                              std::uint64_t stream, Path& out, bool* no_path) {
   ++result_.rrt_queries;
   rt::Rng rng(seed, stream);
   const RrtResult r = rrt_.plan_path(map.xi(), a, b, rng, out, config_.rrt);
-  last_no_path_ = r.grid && r.grid_result.status == GridSearchStatus::kNoPath;
+  if (no_path) *no_path = r.grid && r.grid_result.status == GridSearchStatus::kNoPath;
   if (!r.ok()) ++result_.rrt_failures;
   if (r.ok() && r.grid) ++result_.rrt_grid_paths;
   return r.ok();
@@ -203,11 +203,12 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
   // Alg. 3 line 1.
   OptionScore& g = result_.options[static_cast<int>(PathOption::kG)];
   g.built = true;
-  rope_query(map, current, goal, seed, stream(PathOption::kG), paths_[0]);
+  bool no_path = false;
+  rope_query(map, current, goal, seed, stream(PathOption::kG), paths_[0], &no_path);
   // T_G's trees missed and its grid search ran dry: no chain of free cells joins the drone to the
   // goal, so none through home either, and τ2 (a full RRT and grid search from home, 40–60 ms on
   // stope-large) is not tried. The options through home and the contacts, which end with τ2, fail.
-  result_.goal_unreachable = !rth && last_no_path_;
+  result_.goal_unreachable = !rth && no_path;
   const bool one_contact = contacts.size() == 1;
   if (!config_.options || (one_contact && rth)) {  // lines 2-3 (and the baselines)
     score(map, tether, PathOption::kG);

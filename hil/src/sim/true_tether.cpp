@@ -138,15 +138,17 @@ bool TrueTether::detour_release(std::size_t i, int* k, int* budget) {
   if (i < 1 || i + 1 >= p_.size()) return false;
   const double res = space_.resolution();
   while (*k < kDetours && *budget > 0) {
-    // Candidate k: a run of n = k / 78 + 1 vertices from i, moved to w = p[i] + (1, 2 or 4 voxels)
-    // along one of the 26 grid directions (the centre, 13, of the 3×3×3 block skipped).
-    const std::size_t n = static_cast<std::size_t>(*k / 78 + 1);
-    const int r = *k % 78 / 26, d = *k % 26, c = d < 13 ? d : d + 1;
+    // Candidate k: a run of n vertices from i, moved to w = p[i] + (1, 2 or 4 voxels) along one of
+    // the 26 grid directions (the centre, 13, of the 3×3×3 block skipped).
+    constexpr int kDirs = 26, kPerRun = 3 * kDirs;
+    static_assert(kDetours == 3 * kPerRun, "runs of 1–3 vertices");
+    const std::size_t n = static_cast<std::size_t>(*k / kPerRun + 1);
+    const int r = *k % kPerRun / kDirs, d = *k % kDirs, c = d < 13 ? d : d + 1;
     const std::size_t j = i + n - 1;  // the run's last vertex
     bool run = j + 1 < p_.size();
     for (std::size_t m = i + 1; m <= j && run; ++m) run = (p_[m] - p_[i]).norm() <= 4.0 * res;
     if (!run) {  // no such run here: the next run length
-      *k = static_cast<int>(n) * 78;
+      *k = static_cast<int>(n) * kPerRun;
       continue;
     }
     ++*k;

@@ -170,7 +170,8 @@ class LocalPlanner {
 
  private:
   bool rope_query(const PlannerMap& map, const Vec3& a, const Vec3& b, std::uint64_t seed,
-                  std::uint64_t stream, Path& out);
+                  std::uint64_t stream, Path& out,
+                  bool* no_path = nullptr);  // *no_path: the grid search ran dry (kNoPath)
   bool append(Path& dst, std::span<const Vec3> src);
   void score(const PlannerMap& map, const TetherModel& tether, PathOption o);
   void score_path(const PlannerMap& map, const TetherModel& tether, std::span<const Vec3> p, OptionScore& s);
@@ -191,7 +192,6 @@ class LocalPlanner {
   TetherModel scratch_;
   TetherModel shortcut_model_;
   LocalPlan result_{};
-  bool last_no_path_ = false;  // the last rope_query's grid search ran dry (GridSearchStatus::kNoPath)
 };
 
 }  // namespace tape::planner
