@@ -57,13 +57,13 @@ const ScanStats& Mapper::scan(const Vec3& origin, const Eigen::Matrix3d& attitud
   std::size_t visited = 0;
   for (const Vec3& d : lidar_.directions()) {
     const Vec3 u = attitude * d;
-    dda::cast(g, m, World::kSolid, origin, u, lidar_.config().range, [&](long idx, bool solid) {
-      ++visited;
-      std::uint8_t& c = m[idx];
-      if (c & kKnown) return;
-      c |= kKnown;
-      pending_.push_back(static_cast<std::uint32_t>(idx) | (solid ? 0x80000000u : 0u));
-    });
+    visited += dda::cast(
+        g, m, World::kSolid, origin, u, lidar_.config().range,
+        [&](long idx, bool solid) {  // a voxel not known yet
+          m[idx] |= kKnown;
+          pending_.push_back(static_cast<std::uint32_t>(idx) | (solid ? 0x80000000u : 0u));
+        },
+        kKnown);
   }
   last_.rays = lidar_.ray_count();
   last_.voxels_visited = visited;

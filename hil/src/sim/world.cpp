@@ -41,7 +41,7 @@ class GridView final : public planner::CollisionSpace {
     return free_cell(x, y, z);
   }
   bool segment_free(const Vec3& a, const Vec3& b) const override {
-    return dda::walk(w_.grid(), a, b, [&](int x, int y, int z, double, double) { return free_cell(x, y, z); });
+    return dda::segment_matches(w_.grid(), w_.cells(), mask_, value_, a, b);
   }
   bool first_blocked(const Vec3& a, const Vec3& b, Vec3* free_end, Vec3* blocked) const override {
     double t_in = 0.0, t_out = 0.0;
