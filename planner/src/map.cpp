@@ -39,13 +39,6 @@ int ball_count(int r) {
 
 }  // namespace
 
-void GridGeometry::voxel_of(const Vec3& p, int* x, int* y, int* z) const {
-  const Vec3 q = (p - origin) / resolution;
-  *x = static_cast<int>(std::floor(q.x()));
-  *y = static_cast<int>(std::floor(q.y()));
-  *z = static_cast<int>(std::floor(q.z()));
-}
-
 LimitsCheck check_limits(const MapLimits& l) {
   if (!(l.resolution > 0.0) || !std::isfinite(l.resolution))
     return {false, "map.resolution must be a positive number of metres"};

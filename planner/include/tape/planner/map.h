@@ -69,8 +69,14 @@ struct GridGeometry {
     *y = static_cast<int>(r % static_cast<std::uint32_t>(ny));
     *z = static_cast<int>(r / static_cast<std::uint32_t>(ny));
   }
-  // Voxel coordinates of a point (may be out of bounds).
-  void voxel_of(const Vec3& p, int* x, int* y, int* z) const;
+  // Voxel coordinates of a point (may be out of bounds). Inline: the RRT's and grid search's
+  // point tests call it millions of times per mission.
+  void voxel_of(const Vec3& p, int* x, int* y, int* z) const {
+    const Vec3 q = (p - origin) / resolution;
+    *x = static_cast<int>(std::floor(q.x()));
+    *y = static_cast<int>(std::floor(q.y()));
+    *z = static_cast<int>(std::floor(q.z()));
+  }
   Vec3 center(int x, int y, int z) const {
     return origin + resolution * Vec3(x + 0.5, y + 0.5, z + 0.5);
   }
