@@ -27,7 +27,8 @@ bool walk(const GridGeometry& g, const Vec3& a, const Vec3& b, Visit&& visit) {
 
 // Whether every voxel of segment a-b has (cells[i] & mask) == value: walk()'s voxels in walk()'s
 // order, by the same arithmetic (so the same answer to the bit), on the linear index and with the
-// crossings in scalars, which halves the time per step. It reads no bounds: when a's or b's voxel
+// crossings in scalars (the truth's checks on the default mission: 5.1 → 2.2 G instructions,
+// with cells() in scalars too). It reads no bounds: when a's or b's voxel
 // is on or outside the grid's outer layer it falls back to walk() with a bounds check (a voxel
 // outside the grid does not match). Time: O(|b - a| / resolution).
 inline bool segment_matches(const GridGeometry& g, const unsigned char* cells, unsigned char mask, unsigned char value,

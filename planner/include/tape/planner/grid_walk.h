@@ -44,8 +44,8 @@ bool cells(const Vec3& origin, double cell, const Vec3& a, const Vec3& b, Visit&
     }
   }
   const int max_steps = std::abs(end[0] - v[0]) + std::abs(end[1] - v[1]) + std::abs(end[2] - v[2]) + 1;
-  // In scalars, not arrays indexed by the axis (which the compiler keeps in memory): a third less
-  // time per step. Ties go to z, then y.
+  // In scalars, not arrays indexed by the axis (which the compiler keeps in memory, a load and a
+  // store per step). Ties go to z, then y.
   int x = v[0], y = v[1], z = v[2];
   double tx = t_max[0], ty = t_max[1], tz = t_max[2];
   double t = 0.0;
