@@ -33,8 +33,8 @@ bool walk(const GridGeometry& g, const Vec3& a, const Vec3& b, Visit&& visit) {
 // outside the grid does not match). Time: O(|b - a| / resolution).
 inline bool segment_matches(const GridGeometry& g, const unsigned char* cells, unsigned char mask, unsigned char value,
                             const Vec3& a, const Vec3& b) {
-  const Vec3 qa = (a - g.origin) / g.resolution;
-  const Vec3 qb = (b - g.origin) / g.resolution;
+  const Vec3 qa = planner::grid_walk::in_cells(a - g.origin, g.resolution);
+  const Vec3 qb = planner::grid_walk::in_cells(b - g.origin, g.resolution);
   const int v[3] = {static_cast<int>(std::floor(qa.x())), static_cast<int>(std::floor(qa.y())),
                     static_cast<int>(std::floor(qa.z()))};
   const int end[3] = {static_cast<int>(std::floor(qb.x())), static_cast<int>(std::floor(qb.y())),

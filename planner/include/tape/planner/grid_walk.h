@@ -6,7 +6,9 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 
 #include "tape/planner/geometry.h"
@@ -17,10 +19,20 @@ namespace tape::planner::grid_walk {
 // visit(ix, iy, iz, t_enter, t_exit) with t in [0, 1] along a-b; visit returns false to stop.
 // Returns false if stopped. Cell coordinates may be out of any grid's bounds (the visitor decides).
 // Time: at most |Δix| + |Δiy| + |Δiz| + 1 visits.
+// x / cell without a division when it is exact to multiply (a power of two: 0.25 m voxels, 2 m
+// blocks), as the same double: a scaling by 2^k is exact, and so is the quotient's rounding.
+inline Vec3 in_cells(const Vec3& x, double cell) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &cell, sizeof bits);
+  const bool pow2 = (bits & ((std::uint64_t{1} << 52) - 1)) == 0 && (bits >> 52 & 0x7FF) - 1 < 0x7FE;  // normal
+  if (pow2) return x * (1.0 / cell);
+  return x / cell;
+}
+
 template <typename Visit>
 bool cells(const Vec3& origin, double cell, const Vec3& a, const Vec3& b, Visit&& visit) {
-  const Vec3 qa = (a - origin) / cell;
-  const Vec3 qb = (b - origin) / cell;
+  const Vec3 qa = in_cells(a - origin, cell);
+  const Vec3 qb = in_cells(b - origin, cell);
   const Vec3 d = qb - qa;
   int v[3] = {static_cast<int>(std::floor(qa.x())), static_cast<int>(std::floor(qa.y())),
               static_cast<int>(std::floor(qa.z()))};
