@@ -99,14 +99,14 @@ bool two_level(const Vec3& origin, double res, int shift, const Vec3& a, const V
                  static_cast<int>(std::floor(q.z())), 0.0, 1.0);
   }
   const double block = res * (1 << shift);
+  // Voxels of a block's stretch [t0, t1], with t mapped back onto a-b. Rounding can put the
+  // stretch's end a hair into the next block's first voxel, which then gets a t-range of almost
+  // nothing: skip stretches shorter than a millionth of a voxel (the next block's own walk visits
+  // that voxel; a real crossing that short only grazes an edge).
+  const double sliver = 1e-6 * res / d.norm();
   return cells(origin, block, a, b, [&](int bx, int by, int bz, double t0, double t1) {
     if (skip(bx, by, bz)) return true;
-    // Voxels of this block's stretch [t0, t1], with t mapped back onto a-b. Rounding can put the
-    // stretch's end a hair into the next block's first voxel, which then gets a t-range of almost
-    // nothing: skip stretches shorter than a millionth of a voxel (the next block's own walk
-    // visits that voxel; a real crossing that short only grazes an edge).
     const double span = t1 - t0;
-    const double sliver = 1e-6 * res / d.norm();
     return cells(origin, res, a + t0 * d, a + t1 * d, [&](int x, int y, int z, double s0, double s1) {
       if ((s1 - s0) * span < sliver && span > 0.0) return true;
       return visit(x, y, z, t0 + s0 * span, t0 + s1 * span);
