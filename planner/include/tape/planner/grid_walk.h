@@ -15,12 +15,8 @@
 
 namespace tape::planner::grid_walk {
 
-// Walks the cells (edge `cell`, grid corner `origin`) crossed by segment a-b, in order, calling
-// visit(ix, iy, iz, t_enter, t_exit) with t in [0, 1] along a-b; visit returns false to stop.
-// Returns false if stopped. Cell coordinates may be out of any grid's bounds (the visitor decides).
-// Time: at most |Δix| + |Δiy| + |Δiz| + 1 visits.
-// x / cell without a division when it is exact to multiply (a power of two: 0.25 m voxels, 2 m
-// blocks), as the same double: a scaling by 2^k is exact, and so is the quotient's rounding.
+// x / cell, without a division when cell is a power of two (0.25 m voxels, 2 m blocks): then
+// x · (1 / cell) is exact, so it is the same double as the correctly rounded quotient.
 inline Vec3 in_cells(const Vec3& x, double cell) {
   std::uint64_t bits;
   std::memcpy(&bits, &cell, sizeof bits);
@@ -29,6 +25,10 @@ inline Vec3 in_cells(const Vec3& x, double cell) {
   return x / cell;
 }
 
+// Walks the cells (edge `cell`, grid corner `origin`) crossed by segment a-b, in order, calling
+// visit(ix, iy, iz, t_enter, t_exit) with t in [0, 1] along a-b; visit returns false to stop.
+// Returns false if stopped. Cell coordinates may be out of any grid's bounds (the visitor decides).
+// Time: at most |Δix| + |Δiy| + |Δiz| + 1 visits.
 template <typename Visit>
 bool cells(const Vec3& origin, double cell, const Vec3& a, const Vec3& b, Visit&& visit) {
   const Vec3 qa = in_cells(a - origin, cell);
