@@ -4,9 +4,13 @@
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <utility>
 
+#include "sim/grid_dda.h"
 #include "sim/world.h"
 #include "sim_fixture.h"
+#include "tape/planner/grid_walk.h"
+#include "tape/rt/prng.h"
 
 using namespace tape;
 using namespace tape::hil;
@@ -278,4 +282,50 @@ TEST(World, HomeNearAWallStartsGeodesicsFromXi) {
   ASSERT_EQ(w->notes().size(), 1u);
   EXPECT_NE(w->notes()[0].find("from the collision-free space"), std::string::npos);
   EXPECT_GT(w->l_max(), 9.0);
+}
+
+// The truth's segment test on the linear index (dda::segment_matches) answers as the checked walk
+// it replaces, on segments between random points of a world with holes, with ends inside, on the
+// grid's outer layer and outside it; and the walks' power-of-two scaling is the division's double.
+// (Random segments almost never meet an exact tie between two crossings: that the tie rules agree
+// to the bit is checked by flying the same missions with both, hil/README.md stop 24.)
+TEST(World, FastSegmentTestAnswersAsTheCheckedWalk) {
+  const World& w = builtin("stope-narrow");
+  const auto& g = w.grid();
+  auto checked = [&](std::uint8_t mask, std::uint8_t value, const Vec3& a, const Vec3& b) {
+    return dda::walk(g, a, b, [&](int x, int y, int z, double, double) {
+      return g.in_bounds(x, y, z) && (w.cell(g.index(x, y, z)) & mask) == value;
+    });
+  };
+  rt::Rng rng(7, 3);
+  const planner::Aabb box = g.bounds();
+  const Vec3 pad = Vec3::Constant(2 * g.resolution);
+  int free_hits = 0, blocked_hits = 0, outside = 0;
+  for (int k = 0; k < 20000; ++k) {
+    auto point = [&] {
+      Vec3 p;
+      for (int a = 0; a < 3; ++a) p[a] = rng.uniform(box.lo[a] - pad[a], box.hi[a] + pad[a]);
+      return p;
+    };
+    const Vec3 a = point();
+    // Short segments too, so that free ones are common.
+    const Vec3 b = k % 2 ? point() : Vec3(a + Vec3(rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3, 3)));
+    outside += !box.contains(a) || !box.contains(b);
+    for (const auto& [mask, value] : {std::pair<std::uint8_t, std::uint8_t>{World::kSolid, 0}, {World::kXi, World::kXi}}) {
+      const bool fast = dda::segment_matches(g, w.cells(), mask, value, a, b);
+      ASSERT_EQ(fast, checked(mask, value, a, b)) << k << " mask " << int(mask);
+      (fast ? free_hits : blocked_hits) += 1;
+    }
+  }
+  EXPECT_GT(free_hits, 500);
+  EXPECT_GT(blocked_hits, 1000);
+  EXPECT_GT(outside, 100);
+  // x · (1 / 2^k) is x / 2^k; a cell that is not a power of two is divided.
+  for (double cell : {0.25, 2.0, 0.125, 0.3}) {
+    for (int k = 0; k < 1000; ++k) {
+      const Vec3 x(rng.uniform(-500, 500), rng.uniform(-1, 1), rng.uniform(-1e-3, 1e-3));
+      const Vec3 q = planner::grid_walk::in_cells(x, cell), r = x / cell;
+      ASSERT_TRUE(q.x() == r.x() && q.y() == r.y() && q.z() == r.z()) << cell;
+    }
+  }
 }
