@@ -49,23 +49,10 @@ inline bool segment_matches(const GridGeometry& g, const unsigned char* cells, u
   const Vec3 d = qb - qa;
   const long stride[3] = {1, g.nx, static_cast<long>(g.nx) * g.ny};
   long idx = v[0] + stride[1] * v[1] + stride[2] * v[2];
-  long step[3];
+  int dir[3];
   double t_max[3], t_delta[3];
-  for (int k = 0; k < 3; ++k) {  // as planner::grid_walk::cells
-    if (d[k] > 0) {
-      step[k] = stride[k];
-      t_delta[k] = 1.0 / d[k];
-      t_max[k] = (std::floor(qa[k]) + 1.0 - qa[k]) / d[k];
-    } else if (d[k] < 0) {
-      step[k] = -stride[k];
-      t_delta[k] = -1.0 / d[k];
-      t_max[k] = (qa[k] - std::floor(qa[k])) / -d[k];
-    } else {
-      step[k] = 0;
-      t_delta[k] = std::numeric_limits<double>::infinity();
-      t_max[k] = std::numeric_limits<double>::infinity();
-    }
-  }
+  planner::grid_walk::crossings(qa, d, dir, t_max, t_delta);  // as cells() does
+  const long step[3] = {dir[0] * stride[0], dir[1] * stride[1], dir[2] * stride[2]};
   const int max_steps = std::abs(end[0] - v[0]) + std::abs(end[1] - v[1]) + std::abs(end[2] - v[2]) + 1;
   double tx = t_max[0], ty = t_max[1], tz = t_max[2];
   for (int s = 0; s < max_steps; ++s) {

@@ -25,21 +25,9 @@ inline Vec3 in_cells(const Vec3& x, double cell) {
   return x / cell;
 }
 
-// Walks the cells (edge `cell`, grid corner `origin`) crossed by segment a-b, in order, calling
-// visit(ix, iy, iz, t_enter, t_exit) with t in [0, 1] along a-b; visit returns false to stop.
-// Returns false if stopped. Cell coordinates may be out of any grid's bounds (the visitor decides).
-// Time: at most |Δix| + |Δiy| + |Δiz| + 1 visits.
-template <typename Visit>
-bool cells(const Vec3& origin, double cell, const Vec3& a, const Vec3& b, Visit&& visit) {
-  const Vec3 qa = in_cells(a - origin, cell);
-  const Vec3 qb = in_cells(b - origin, cell);
-  const Vec3 d = qb - qa;
-  int v[3] = {static_cast<int>(std::floor(qa.x())), static_cast<int>(std::floor(qa.y())),
-              static_cast<int>(std::floor(qa.z()))};
-  const int end[3] = {static_cast<int>(std::floor(qb.x())), static_cast<int>(std::floor(qb.y())),
-                      static_cast<int>(std::floor(qb.z()))};
-  int step[3];
-  double t_max[3], t_delta[3];
+// The DDA's start along each axis, for a segment from qa (in cells) by d (in cells): the step
+// (+1, -1 or 0), the segment parameter of the first cell face crossed, and between faces.
+inline void crossings(const Vec3& qa, const Vec3& d, int step[3], double t_max[3], double t_delta[3]) {
   for (int k = 0; k < 3; ++k) {
     if (d[k] > 0) {
       step[k] = 1;
@@ -55,6 +43,24 @@ bool cells(const Vec3& origin, double cell, const Vec3& a, const Vec3& b, Visit&
       t_max[k] = std::numeric_limits<double>::infinity();
     }
   }
+}
+
+// Walks the cells (edge `cell`, grid corner `origin`) crossed by segment a-b, in order, calling
+// visit(ix, iy, iz, t_enter, t_exit) with t in [0, 1] along a-b; visit returns false to stop.
+// Returns false if stopped. Cell coordinates may be out of any grid's bounds (the visitor decides).
+// Time: at most |Δix| + |Δiy| + |Δiz| + 1 visits.
+template <typename Visit>
+bool cells(const Vec3& origin, double cell, const Vec3& a, const Vec3& b, Visit&& visit) {
+  const Vec3 qa = in_cells(a - origin, cell);
+  const Vec3 qb = in_cells(b - origin, cell);
+  const Vec3 d = qb - qa;
+  int v[3] = {static_cast<int>(std::floor(qa.x())), static_cast<int>(std::floor(qa.y())),
+              static_cast<int>(std::floor(qa.z()))};
+  const int end[3] = {static_cast<int>(std::floor(qb.x())), static_cast<int>(std::floor(qb.y())),
+                      static_cast<int>(std::floor(qb.z()))};
+  int step[3];
+  double t_max[3], t_delta[3];
+  crossings(qa, d, step, t_max, t_delta);
   const int max_steps = std::abs(end[0] - v[0]) + std::abs(end[1] - v[1]) + std::abs(end[2] - v[2]) + 1;
   // In scalars, not arrays indexed by the axis (which the compiler keeps in memory, a load and a
   // store per step). Ties go to z, then y.
