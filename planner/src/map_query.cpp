@@ -25,7 +25,15 @@ bool PlannerMap::View::walk(const Vec3& a, const Vec3& b, Visit&& visit) const {
 bool PlannerMap::View::point_free(const Vec3& p) const {
   int x, y, z;
   m_.grid_.voxel_of(p, &x, &y, &z);
-  return free_cell(x, y, z);
+  if (!m_.grid_.in_bounds(x, y, z)) return false;
+  // The block's count answers for a block with no free voxel or no other (most of a cavity's
+  // bounds is rock or unknown): 2 bytes in a table of 1/256 the voxels' size, where the voxel's
+  // byte is mostly a cache miss (the RRT's samples are uniform over the bounds).
+  const std::uint32_t b = m_.block_of(x, y, z);
+  const std::uint16_t n = m_.block_count_[counter_][b];
+  if (n == 0) return false;
+  if (n == m_.block_size_[b]) return true;
+  return (m_.cell_[m_.grid_.index(x, y, z)] & mask_) == value_;
 }
 
 bool PlannerMap::View::segment_free(const Vec3& a, const Vec3& b) const {

@@ -29,7 +29,8 @@ const char* to_string(RrtStatus s) {
 void RrtRope::plan(rt::MemoryPlan& plan, const RrtLimits& l) {
   plan.add<Node>("rrt.nodes", l.max_nodes);
   plan.add<std::int32_t>("rrt.index", 2 * static_cast<std::size_t>(l.max_nodes));
-  plan.add<Cell>("rrt.grid", 2 * static_cast<std::size_t>(l.grid_cells));
+  plan.add<std::int32_t>("rrt.grid", 2 * static_cast<std::size_t>(l.grid_cells));
+  plan.add<std::uint64_t>("rrt.bits", 2 * bit_words(l.grid_cells));
   plan.add<Vec3>("rrt.path_a", l.max_path_points);
   plan.add<Vec3>("rrt.path_b", l.max_path_points);
   plan.add<Vec3>("rrt.path_c", l.max_path_points);
@@ -41,11 +42,12 @@ bool RrtRope::init(rt::Carver& carver, const RrtLimits& l) {
   nodes_ = carver.take<Node>("rrt.nodes", l.max_nodes);
   std::int32_t* idx =
       carver.take<std::int32_t>("rrt.index", 2 * static_cast<std::size_t>(l.max_nodes));
-  Cell* grid = carver.take<Cell>("rrt.grid", 2 * static_cast<std::size_t>(l.grid_cells));
+  std::int32_t* heads = carver.take<std::int32_t>("rrt.grid", 2 * static_cast<std::size_t>(l.grid_cells));
+  std::uint64_t* bits = carver.take<std::uint64_t>("rrt.bits", 2 * bit_words(l.grid_cells));
   path_a_ = carver.take<Vec3>("rrt.path_a", l.max_path_points);
   path_b_ = carver.take<Vec3>("rrt.path_b", l.max_path_points);
   path_c_ = carver.take<Vec3>("rrt.path_c", l.max_path_points);
-  if (!nodes_ || !idx || !grid || !path_a_ || !path_b_ || !path_c_ || l.max_nodes < 2 ||
+  if (!nodes_ || !idx || !heads || !bits || !path_a_ || !path_b_ || !path_c_ || l.max_nodes < 2 ||
       l.grid_cells < 1 || l.max_path_points < 2) {
     nodes_ = nullptr;
     return false;
@@ -56,8 +58,10 @@ bool RrtRope::init(rt::Carver& carver, const RrtLimits& l) {
   }
   index_[0] = idx;
   index_[1] = idx + l.max_nodes;
-  grid_[0] = grid;
-  grid_[1] = grid + l.grid_cells;
+  head_[0] = heads;
+  head_[1] = heads + l.grid_cells;
+  bits_[0] = bits;
+  bits_[1] = bits + bit_words(l.grid_cells);
   return true;
 }
 
@@ -79,12 +83,9 @@ void RrtRope::reset_trees(const Aabb& bounds, double step) {
   }
   node_count_ = 0;
   tree_count_[0] = tree_count_[1] = 0;
-  // Generation stamps clear both grids in O(1); on wrap-around, clear them for real.
-  if (++stamp_ == 0) {
-    for (int t = 0; t < 2; ++t)
-      for (std::uint32_t c = 0; c < limits_.grid_cells; ++c) grid_[t][c] = Cell{};
-    stamp_ = 1;
-  }
+  // The heads need no clearing: a cell's head is read only when its bit is set.
+  const std::size_t words = bit_words(static_cast<std::uint32_t>(dims_[0] * dims_[1] * dims_[2]));
+  for (int t = 0; t < 2; ++t) std::fill(bits_[t], bits_[t] + words, std::uint64_t{0});
 }
 
 std::uint32_t RrtRope::cell_of(const Vec3& p, std::int32_t* ix, std::int32_t* iy,
@@ -104,13 +105,12 @@ std::int32_t RrtRope::add_node(int tree, const Vec3& p, std::int32_t parent) {
   if (node_count_ >= limits_.max_nodes) return -1;
   const std::int32_t id = static_cast<std::int32_t>(node_count_++);
   std::int32_t ix, iy, iz;
-  Cell& cell = grid_[tree][cell_of(p, &ix, &iy, &iz)];
-  if (cell.stamp != stamp_) {
-    cell.stamp = stamp_;
-    cell.head = -1;
-  }
-  nodes_[id] = Node{p, parent, cell.head};
-  cell.head = id;
+  const std::uint32_t k = cell_of(p, &ix, &iy, &iz);
+  std::uint64_t& word = bits_[tree][k >> 6];
+  const std::uint64_t bit = std::uint64_t{1} << (k & 63);
+  nodes_[id] = Node{p, parent, (word & bit) ? head_[tree][k] : -1};
+  word |= bit;
+  head_[tree][k] = id;
   const std::int32_t c[3] = {ix, iy, iz};
   for (int a = 0; a < 3; ++a) {
     if (tree_count_[tree] == 0 || c[a] < box_lo_[tree][a]) box_lo_[tree][a] = c[a];
@@ -149,6 +149,16 @@ std::int32_t RrtRope::nearest(int tree, const Vec3& q, bool brute) const {
   }
   std::int32_t best = -1;
   double bd = std::numeric_limits<double>::infinity();
+  const std::uint64_t* bits = bits_[tree];
+  const auto scan = [&](std::uint32_t k) {
+    for (std::int32_t id = head_[tree][k]; id >= 0; id = nodes_[id].next) {
+      const double d = (nodes_[id].p - q).squaredNorm();
+      if (d < bd || (d == bd && id < best)) {  // (the minimum of (d, id): any visiting order)
+        bd = d;
+        best = id;
+      }
+    }
+  };
   std::uint64_t visited = 0;
   const std::uint64_t budget = 2ull * tree_count_[tree] + 27;
   for (std::int32_t r = r0; r <= r1; ++r) {
@@ -160,25 +170,29 @@ std::int32_t RrtRope::nearest(int tree, const Vec3& q, bool brute) const {
           ++nn_brute_;
           return nearest_brute(tree, q);
         }
-        const bool face = std::abs(z - c[2]) == r || std::abs(y - c[1]) == r;
-        // On a face the whole row of the shell, else only its two ends (x = c ± r).
-        const std::int32_t x0 = face ? std::max(c[0] - r, lo[0]) : c[0] - r;
-        const std::int32_t x1 = face ? std::min(c[0] + r, hi[0]) : c[0] + r;
-        const std::int32_t dx = face ? 1 : std::max(2 * r, 1);
-        for (std::int32_t x = x0; x <= x1; x += dx) {
-          if (x < lo[0] || x > hi[0]) continue;
-          if (face && ++visited > budget) {  // (off the faces, the row's count covers its two ends)
+        const auto row = static_cast<std::uint32_t>((z * dims_[1] + y) * dims_[0]);
+        if (std::abs(z - c[2]) == r || std::abs(y - c[1]) == r) {
+          // On a face, the whole row of the shell: each cell counts, its bits are read by words.
+          const std::int32_t x0 = std::max(c[0] - r, lo[0]), x1 = std::min(c[0] + r, hi[0]);
+          if (x0 > x1) continue;
+          visited += static_cast<std::uint64_t>(x1 - x0 + 1);
+          if (visited > budget) {
             ++nn_brute_;
             return nearest_brute(tree, q);
           }
-          const Cell& cell = grid_[tree][static_cast<std::uint32_t>((z * dims_[1] + y) * dims_[0] + x)];
-          if (cell.stamp != stamp_) continue;
-          for (std::int32_t id = cell.head; id >= 0; id = nodes_[id].next) {
-            const double d = (nodes_[id].p - q).squaredNorm();
-            if (d < bd || (d == bd && id < best)) {
-              bd = d;
-              best = id;
-            }
+          const std::uint32_t b0 = row + static_cast<std::uint32_t>(x0), b1 = row + static_cast<std::uint32_t>(x1);
+          for (std::uint32_t w = b0 >> 6; w <= b1 >> 6; ++w) {
+            std::uint64_t m = bits[w];
+            if (w == b0 >> 6) m &= ~std::uint64_t{0} << (b0 & 63);
+            if (w == b1 >> 6) m &= ~std::uint64_t{0} >> (63 - (b1 & 63));
+            for (; m != 0; m &= m - 1) scan(w << 6 | static_cast<std::uint32_t>(__builtin_ctzll(m)));
+          }
+        } else {
+          // Off the faces, only the row's two ends (x = c ± r; the row's count covers them).
+          for (const std::int32_t x : {c[0] - r, c[0] + r}) {
+            if (x < lo[0] || x > hi[0]) continue;
+            const std::uint32_t k = row + static_cast<std::uint32_t>(x);
+            if (bits[k >> 6] >> (k & 63) & 1) scan(k);
           }
         }
       }

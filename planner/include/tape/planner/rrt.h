@@ -6,8 +6,9 @@
 //    samples a point (the other tree's root with probability goal_bias, else uniform in
 //    xi_e.bounds()), EXTENDs one tree one `step` towards it, then CONNECTs the other tree towards
 //    the new node (repeated steps until reached or trapped); the trees swap roles every iteration;
-//  - nearest neighbour: a uniform grid over the bounds (one cell list per tree, cleared by a
-//    generation stamp in O(1)), searched in shells of growing Chebyshev radius until the best
+//  - nearest neighbour: a uniform grid over the bounds (one cell list per tree, and a bit per
+//    cell saying it holds a node: 4 KiB per tree, in L1, so that the shells' empty cells cost a
+//    bit and not a cache miss), searched in shells of growing Chebyshev radius until the best
 //    distance found is within the searched radius; the shells are clipped to the box of the
 //    tree's occupied cells (a sample far from a small tree skips the empty shells between); a
 //    tree of at most kBruteNodes nodes, or shells that would visit more cells than the tree has
@@ -24,7 +25,7 @@
 // max_visited cells, the rope shortcut's own bound. Failure is reported (RrtStatus), never a
 // crash; `out` then holds just the start.
 // Memory (from the memory plan): max_nodes × 40 B (nodes and per-tree index lists)
-// + grid_cells × 16 B (two trees' heads and stamps) + 3 × max_path_points × 24 B (about 0.8 MB
+// + grid_cells × 8.25 B (two trees' heads and bits) + 3 × max_path_points × 24 B (about 0.5 MB
 // with the default limits) + the grid search's (7 MB for its default 131072 cells; 0 cells: none). No allocation after init. Time per iteration: O(1) collision checks per
 // step plus the nearest-neighbour search (typically O(1) cells, at worst O(nodes)).
 #pragma once
@@ -86,7 +87,7 @@ struct RrtResult {
 
 class RrtRope {
  public:
-  // Declares "rrt.nodes", "rrt.index", "rrt.grid", "rrt.path_a/b/c" (raw path, rope scratch,
+  // Declares "rrt.nodes", "rrt.index", "rrt.grid", "rrt.bits", "rrt.path_a/b/c" (raw path, rope scratch,
   // shortened path). O(1).
   static void plan(rt::MemoryPlan& plan, const RrtLimits& limits);
   bool init(rt::Carver& carver, const RrtLimits& limits);
@@ -112,10 +113,7 @@ class RrtRope {
     std::int32_t parent = -1;
     std::int32_t next = -1;  // next node in the same grid cell and tree
   };
-  struct Cell {
-    std::int32_t head = -1;
-    std::uint32_t stamp = 0;
-  };
+  static std::size_t bit_words(std::uint32_t cells) { return (static_cast<std::size_t>(cells) + 63) / 64; }
   void reset_trees(const Aabb& bounds, double step);
   std::int32_t add_node(int tree, const Vec3& p, std::int32_t parent);
   std::uint32_t cell_of(const Vec3& p, std::int32_t* ix, std::int32_t* iy, std::int32_t* iz) const;
@@ -127,13 +125,13 @@ class RrtRope {
   RrtLimits limits_{};
   Node* nodes_ = nullptr;
   std::int32_t* index_[2] = {nullptr, nullptr};  // nodes of each tree, in insertion order
-  Cell* grid_[2] = {nullptr, nullptr};
+  std::int32_t* head_[2] = {nullptr, nullptr};  // per cell: its first node (valid if its bit is set)
+  std::uint64_t* bits_[2] = {nullptr, nullptr};  // per cell: holds a node of this query's tree
   Vec3* path_a_ = nullptr;
   Vec3* path_b_ = nullptr;
   Vec3* path_c_ = nullptr;
   std::uint32_t node_count_ = 0;
   std::uint32_t tree_count_[2] = {0, 0};
-  std::uint32_t stamp_ = 0;
   Aabb bounds_{};
   double cell_ = 1.0;
   std::int32_t dims_[3] = {1, 1, 1};
