@@ -115,8 +115,11 @@ std::unique_ptr<World> stope_incline(const WorldOptions& o, std::string* error) 
     const Vec3 room = on_slab(su, side * (half_v + depth), rng.uniform(-0.5, 1.0));
     pocket(b, from, room, Vec3(rng.uniform(2.8, 3.6), 2.8, 2.4), 1.3, 0.35);
   }
-  pocket(b, on_slab(0.5 * len - 3, rng.uniform(-3, 3), 0), on_slab(0.5 * len + 5, rng.uniform(-4, 4), 0.5),
-         Vec3(3.2, 3.5, 2.6), 1.3, 0.35);
+  {
+    const double room_v = rng.uniform(-4, 4);
+    const double from_v = rng.uniform(-3, 3);
+    pocket(b, on_slab(0.5 * len - 3, from_v, 0), on_slab(0.5 * len + 5, room_v, 0.5), Vec3(3.2, 3.5, 2.6), 1.3, 0.35);
+  }
   // A crack into the lower side wall.
   {
     const int side = rng.uniform01() < 0.5 ? -1 : 1;
@@ -145,8 +148,9 @@ std::unique_ptr<World> stope_incline(const WorldOptions& o, std::string* error) 
   // An outgrowth: a rock bulge from a side wall, 3–4 m into the stope.
   {
     const int side = rng.uniform01() < 0.5 ? -1 : 1;
-    Shape bulge = Shape::ellipsoid(on_slab(rng.uniform(0, 10), side * (half_v + 0.5), -0.5),
-                                   Vec3(3.5, rng.uniform(3.5, 4.3), 3.0), 0.5);
+    const double ry = rng.uniform(3.5, 4.3);
+    const double su = rng.uniform(0, 10);
+    Shape bulge = Shape::ellipsoid(on_slab(su, side * (half_v + 0.5), -0.5), Vec3(3.5, ry, 3.0), 0.5);
     b.fill(bulge);
   }
   return finish(b, l, o, error);
@@ -180,8 +184,11 @@ std::unique_ptr<World> stope_narrow(const WorldOptions& o, std::string* error) {
     const double z = rng.uniform(10, 12.5);
     pocket(b, Vec3(x, -side * 1.0, z), Vec3(x + rng.uniform(-1, 1), -side * 7.6, z + 0.5), Vec3(3.0, 2.8, 2.4), 1.2, 0.3);
   }
-  crack(b, Vec3(rng.uniform(34, 40), side * (half_y - 1.5), rng.uniform(3, 6)), side * Vec3::UnitY(), Vec3::UnitZ(),
-        4.5, 3.0, 0.6);
+  {
+    const double z = rng.uniform(3, 6);
+    const double x = rng.uniform(34, 40);
+    crack(b, Vec3(x, side * (half_y - 1.5), z), side * Vec3::UnitY(), Vec3::UnitZ(), 4.5, 3.0, 0.6);
+  }
   // A rock column from the floor to a third of the height, off the stope's axis (a ~2 m passage
   // beside it and open space above), and an outgrowth pinching the stope higher up. Calibration:
   // a column up to 8–10.5 m held the TSP baseline's tether in 13 of 16 runs; up to 5–7 m, in 8.
@@ -192,8 +199,9 @@ std::unique_ptr<World> stope_narrow(const WorldOptions& o, std::string* error) {
     b.fill(col);
   }
   {
-    Shape bulge = Shape::ellipsoid(Vec3(rng.uniform(14, 40), -side * (half_y + 1.2), rng.uniform(6, 9)),
-                                   Vec3(2.8, 2.7, 2.2), 0.3);
+    const double z = rng.uniform(6, 9);
+    const double x = rng.uniform(14, 40);
+    Shape bulge = Shape::ellipsoid(Vec3(x, -side * (half_y + 1.2), z), Vec3(2.8, 2.7, 2.2), 0.3);
     b.fill(bulge);
   }
   return finish(b, l, o, error);
@@ -227,32 +235,52 @@ std::unique_ptr<World> stope_large(const WorldOptions& o, std::string* error) {
     const double x = k < 2 ? rng.uniform(34, 58) : rng.uniform(64, 90);
     ps[k] = {Vec3(x, side * (half.y() - 4), rng.uniform(4, 16)), side * Vec3::UnitY()};
   }
-  ps[4] = {Vec3(cc.x() + half.x() - 4, rng.uniform(-12, 12), rng.uniform(5, 14)), Vec3::UnitX()};
-  ps[5] = {Vec3(rng.uniform(45, 80), rng.uniform(-10, 10), 36.5), Vec3::UnitZ()};
+  {
+    const double z4 = rng.uniform(5, 14);
+    const double y4 = rng.uniform(-12, 12);
+    ps[4] = {Vec3(cc.x() + half.x() - 4, y4, z4), Vec3::UnitX()};
+    const double y5 = rng.uniform(-10, 10);
+    const double x5 = rng.uniform(45, 80);
+    ps[5] = {Vec3(x5, y5, 36.5), Vec3::UnitZ()};
+  }
   for (int k = 0; k < 6; ++k) {
     const double depth = k == 5 ? 3.5 : k == 4 ? rng.uniform(4.0, 5.0) : rng.uniform(6.0, 7.0);
     const Vec3 room = ps[k].mouth + depth * ps[k].dir;
-    Vec3 radii(rng.uniform(3.0, 4.5), rng.uniform(3.0, 4.5), rng.uniform(2.5, 3.2));
+    Vec3 radii;
+    radii.z() = rng.uniform(2.5, 3.2);
+    radii.y() = rng.uniform(3.0, 4.5);
+    radii.x() = rng.uniform(3.0, 4.5);
     if (k == 5) radii.z() = 2.4;  // the ceiling pocket: about V's top
     if (k == 4) radii.x() = 3.0;  // the far-end pocket: about V's end
     if (k < 4) radii.y() = 2.6;   // the side pockets: about V's sides
     pocket(b, ps[k].mouth - 2.0 * ps[k].dir, room, radii, rng.uniform(1.25, 1.7), 0.4);
   }
-  crack(b, Vec3(rng.uniform(30, 90), -(half.y() - 3.5), rng.uniform(4, 8)), -Vec3::UnitY(), Vec3::UnitX(), 6.0, 4.0, 0.65);
-  crack(b, Vec3(rng.uniform(30, 90), half.y() - 3.5, rng.uniform(4, 8)), Vec3::UnitY(), Vec3::UnitZ(), 6.0, 4.0, 0.65);
+  for (int side = -1; side <= 1; side += 2) {
+    const double z = rng.uniform(4, 8);
+    const double x = rng.uniform(30, 90);
+    crack(b, Vec3(x, side * (half.y() - 3.5), z), side * Vec3::UnitY(), side < 0 ? Vec3::UnitX() : Vec3::UnitZ(), 6.0,
+          4.0, 0.65);
+  }
   // A muck pile near the entrance. No pillars: the paper's Env. 3 is "much larger, with some
   // pockets in the walls". Calibration: with four free-standing pillars (or even one) the TSP
   // baseline wound its tether round them in every run, to 1.6–5 L_MAX; without, 6 of 16 stay below.
   {
-    Shape pile = Shape::ellipsoid(Vec3(rng.uniform(34, 40), rng.uniform(-10, 10), 1.0), Vec3(7, 9, 4.5), 0.8);
+    const double y = rng.uniform(-10, 10);
+    const double x = rng.uniform(34, 40);
+    Shape pile = Shape::ellipsoid(Vec3(x, y, 1.0), Vec3(7, 9, 4.5), 0.8);
     pile.rough_scale = 3.0;
     b.fill(pile);
   }
   // Outgrowths from the walls.
   for (int k = 0; k < 3; ++k) {
     const int side = k % 2 ? 1 : -1;
-    Shape bulge = Shape::ellipsoid(Vec3(rng.uniform(30, 95), side * (half.y() + 1), rng.uniform(8, 26)),
-                                   Vec3(rng.uniform(4, 6), rng.uniform(5, 7), rng.uniform(4, 5)), 0.8);
+    Vec3 radii;
+    radii.z() = rng.uniform(4, 5);
+    radii.y() = rng.uniform(5, 7);
+    radii.x() = rng.uniform(4, 6);
+    const double z = rng.uniform(8, 26);
+    const double x = rng.uniform(30, 95);
+    Shape bulge = Shape::ellipsoid(Vec3(x, side * (half.y() + 1), z), radii, 0.8);
     bulge.rough_scale = 3.0;
     b.fill(bulge);
   }
@@ -313,7 +341,9 @@ std::unique_ptr<World> hall_cluttered(const WorldOptions& o, std::string* error)
     b.fill(Shape::capsule(Vec3(hx0 - 1, y, z), Vec3(hx1 + 1, y, z), 0.25));
   }
   for (int k = 0; k < 3; ++k) {
-    const Vec3 p(rng.uniform(hx0 + 4, hx1 - 4), rng.uniform(-hy + 1, hy - 1), 0);
+    const double y = rng.uniform(-hy + 1, hy - 1);
+    const double x = rng.uniform(hx0 + 4, hx1 - 4);
+    const Vec3 p(x, y, 0);
     const Vec3 q = p + Vec3(0, 0, hz + 1);
     b.fill(Shape::capsule(p - Vec3(0, 0, 1), q, 0.2));
   }
@@ -332,7 +362,9 @@ std::unique_ptr<World> room_small(const WorldOptions& o, std::string* error) {
   }
   b.carve(tunnel(-10, 5, 1.5, 3.0, 0.1));
   b.carve(Shape::box({Vec3(4, -4, 0), Vec3(14, 4, 3.5)}));
-  const Vec3 p(rng.uniform(8, 10), rng.uniform(-1.5, 1.5), 0);
+  const double y = rng.uniform(-1.5, 1.5);
+  const double x = rng.uniform(8, 10);
+  const Vec3 p(x, y, 0);
   b.fill(Shape::capsule(p - Vec3(0, 0, 1), p + Vec3(0, 0, 5), rng.uniform(0.6, 0.9), 0.0));
   return finish(b, l, o, error);
 }
