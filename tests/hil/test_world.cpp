@@ -329,3 +329,32 @@ TEST(World, FastSegmentTestAnswersAsTheCheckedWalk) {
     }
   }
 }
+
+// The worlds are the same on every architecture the tests run on (x86-64 here, aarch64 under
+// qemu in CI), so a mission on a built-in world flies the same there. These hashes were taken on
+// x86-64, where the worlds were calibrated; aarch64 built other worlds until every random draw
+// of the generators had its own statement (C++ leaves the order of evaluation of a call's
+// arguments to the compiler, and GCC's differs between the two). A generator change that moves
+// a draw changes them too: then every figure flown in the worlds changes, and these with it.
+TEST(World, BuiltinWorldsAreTheSameOnEveryArchitecture) {
+  struct Golden {
+    const char* name;
+    std::uint64_t seed;
+    std::uint64_t hash;
+  };
+  const Golden golden[] = {
+      {"stope-incline", 1, 0x9dc2da38f502603dull},  {"stope-incline", 2, 0xac02f47fe5c4250bull},
+      {"stope-narrow", 1, 0x76109ef3b8360950ull},   {"stope-narrow", 2, 0x3ee9b23cbabd3f67ull},
+      {"stope-large", 1, 0x3b7bcb769bb59fd2ull},    {"hall-cluttered", 1, 0x34e863c9c5946e15ull},
+      {"hall-cluttered", 2, 0xdde4fb1abc8ce81full}, {"room-small", 1, 0xf0be16ed57726c67ull},
+      {"room-small", 2, 0x61f43959010098eeull},
+  };
+  for (const Golden& g : golden) {
+    WorldOptions o;
+    o.seed = g.seed;
+    std::string err;
+    auto w = make_builtin_world(g.name, o, &err);
+    ASSERT_TRUE(w) << g.name << ": " << err;
+    EXPECT_EQ(w->hash(), g.hash) << g.name << " seed " << g.seed << std::hex << ": got 0x" << w->hash();
+  }
+}
