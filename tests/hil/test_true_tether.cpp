@@ -304,7 +304,8 @@ TEST(TrueTether, PillarHallsAgainstTheExactTautString) {
 // truth's vertex stayed in the step, where its chord direction points into the rock, paying out
 // 25 m more than the planner's model, which let go. Here the rock within a metre of that vertex
 // (the truth's voxels, copied into a box world so that no world generator is involved: read off
-// the built world, the case came off on x86-64 but not on aarch64) and the string's two legs,
+// the built world, the case came off on x86-64 but not on aarch64, whose generator then built a
+// different world; hil/README.md, stop 25) and the string's two legs,
 // cut to 2 m along their directions. Without the detours the vertex stays; with them a move of
 // one voxel sweeps free area and frees the chord triangle, and the string straightens.
 TEST(TrueTether, AVertexInAStepOfTheRockComesOff) {
