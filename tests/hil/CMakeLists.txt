@@ -191,6 +191,12 @@ if(NOT CMAKE_CROSSCOMPILING)
                      $<TARGET_FILE:tape> 130)
     set_tests_properties(hil_mission_${arch} PROPERTIES LABELS "hil" TIMEOUT 150)
   endforeach()
+  # The same missions on x86-64 and aarch64 (the aarch64 build's tape under qemu-aarch64), field
+  # by field, and the planner's determinism digest; label hil, as it needs the aarch64 build too.
+  add_test(NAME cross_arch_missions
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cross_arch_check.sh $<TARGET_FILE:tape> ${PROJECT_SOURCE_DIR}/build/aarch64
+                   ${CMAKE_CURRENT_BINARY_DIR}/cross_arch ${CMAKE_COMMAND} $<TARGET_FILE:test_planner_path>)
+  set_tests_properties(cross_arch_missions PROPERTIES LABELS "hil" TIMEOUT 300)
 endif()
 
 # `tape study`: the plan, shards, rows, CSV and summary everywhere; end to end (the real tool and
