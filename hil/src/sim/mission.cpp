@@ -288,20 +288,22 @@ void Mission::local_task(void* self, const rt::Tick& t) {
   in.device = m->device_;
   rt::PhaseRecorder& rec = m->recorders_[1];
   std::uint64_t allocs;
+  const rt::Nanos c0 = rt::monotonic_now();
   {
     rt::AllocGuard guard;
     rec.begin();
     m->planner_->local_cycle(in, rec.probe());
     allocs = guard.allocations();
   }
+  const double cycle_us = static_cast<double>(rt::monotonic_now() - c0) / 1e3;
   m->result_.heap_allocations_after_init += allocs;
   const planner::PlannerOutput& out = m->planner_->output();
   if (out.replanned && std::getenv("TAPE_DEBUG_LOCAL")) {
     const planner::LocalPlan& lp = m->explorer_->local().result();
-    std::fprintf(stderr, "t=%.1f %s pos=(%.1f %.1f %.1f) goal=(%.1f %.1f %.1f) L=%.1f cp=%u chosen=%s q=%u fail=%u grid=%u snapfail=%u |",
+    std::fprintf(stderr, "t=%.1f %s pos=(%.1f %.1f %.1f) goal=(%.1f %.1f %.1f) L=%.1f cp=%u chosen=%s q=%u fail=%u grid=%u snapfail=%u us=%.0f |",
                  rt::to_seconds(t.release), planner::to_string(out.state), m->pos_.x(), m->pos_.y(), m->pos_.z(),
                  out.goal.x(), out.goal.y(), out.goal.z(), out.tether_length, out.contacts, planner::to_string(lp.chosen),
-                 lp.rrt_queries, lp.rrt_failures, lp.rrt_grid_paths, lp.snap_failures);
+                 lp.rrt_queries, lp.rrt_failures, lp.rrt_grid_paths, lp.snap_failures, cycle_us);
     for (int o = 0; o < planner::kPathOptions; ++o) {
       const planner::OptionScore& sc = lp.options[o];
       if (sc.built)
