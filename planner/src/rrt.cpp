@@ -72,13 +72,19 @@ void RrtRope::reset_trees(const Aabb& bounds, double step) {
   const Vec3 size = bounds.size();
   const double volume = size.x() * size.y() * size.z();
   cell_ = std::max(step, std::cbrt(volume / static_cast<double>(limits_.grid_cells)));
-  for (int k = 0; k < 64; ++k) {
-    std::uint64_t n = 1;
+  // Coarser by 5 % until the cells fit: a long or thin box can take many steps, and each
+  // dimension keeps at least one cell, so a cell as large as the box fits (bounds are finite:
+  // at most log(size / cell) / log(1.05) steps). Counted in doubles: no int overflow on the way.
+  for (;;) {
+    double n = 1.0, d[3];
     for (int a = 0; a < 3; ++a) {
-      dims_[a] = std::max<std::int32_t>(1, static_cast<std::int32_t>(std::ceil(size[a] / cell_)));
-      n *= static_cast<std::uint64_t>(dims_[a]);
+      d[a] = std::max(1.0, std::ceil(size[a] / cell_));
+      n *= d[a];
     }
-    if (n <= limits_.grid_cells) break;
+    if (n <= static_cast<double>(limits_.grid_cells)) {
+      for (int a = 0; a < 3; ++a) dims_[a] = static_cast<std::int32_t>(d[a]);
+      break;
+    }
     cell_ *= 1.05;
   }
   node_count_ = 0;
@@ -242,7 +248,7 @@ RrtResult RrtRope::plan_path(const CollisionSpace& xi_e, const Vec3& start, cons
   out.clear();
   out.push_back(start);
   const Aabb bounds = xi_e.bounds();
-  if (!initialised() || !bounds.valid() || out.capacity() < 2) {
+  if (!initialised() || !bounds.valid() || !bounds.lo.allFinite() || !bounds.hi.allFinite() || out.capacity() < 2) {
     res.status = RrtStatus::kBadBounds;
     return res;
   }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -312,6 +313,44 @@ TEST(Rrt, GridNearestEqualsBruteForce) {
     const Vec3 q = test::uniform_in(pick, Vec3(-5, -5, -2), Vec3(45, 35, 14));
     for (int t = 0; t < 2; ++t) ASSERT_EQ(r->nearest(t, q, false), r->nearest(t, q, true)) << k;
   }
+}
+
+// Bounds of any shape get a grid that fits the cell budget: a flat box 1000 km across needed a
+// cell 28 times coarser than its first guess, more than the 64 steps of 5 % the sizing loop used
+// to allow, and then indexed past the grid. Infinite bounds are refused.
+TEST(Rrt, AnyBoundsGetAGridThatFits) {
+  for (const Vec3& hi : {Vec3(1e6, 1e6, 0.25), Vec3(1e7, 0.5, 0.5), Vec3(40, 30, 10)}) {
+    BoxWorld w(Aabb{Vec3::Zero(), hi}, 0.1);
+    // No straight line from start to goal: the trees grow (past kBruteNodes, onto the grid).
+    w.add_box(Vec3(4, 0, 0), Vec3(4.5, std::min(0.8 * hi.y(), 12.0), std::min(0.8 * hi.z(), 8.0)));
+    test::OwnedRrt r;
+    RrtConfig cfg;
+    cfg.straight_first = false;
+    InlinePath<1024> out;
+    rt::Rng g(9);
+    const planner::RrtResult res = r->plan_path(w, Vec3(1, 0.1, 0.1), Vec3(8, 0.1, 0.1), g, out, cfg);
+    SCOPED_TRACE(hi.x());
+    // Round the wall in the room; in the huge boxes the samples rarely fall near it, and giving
+    // up at the iteration bound is the defined outcome there.
+    if (hi.x() < 100) {
+      EXPECT_TRUE(res.ok()) << planner::to_string(res.status);
+    } else {
+      EXPECT_TRUE(res.ok() || res.status == RrtStatus::kIterationLimit) << planner::to_string(res.status);
+    }
+    EXPECT_LE(r->grid_cells_used(), r->limits().grid_cells);
+    EXPECT_GE(r->grid_cells_used(), 1u);
+    EXPECT_GT(r->tree_size(0) + r->tree_size(1), 2 * planner::RrtRope::kBruteNodes);
+    rt::Rng pick(3);
+    for (int k = 0; k < 200; ++k) {
+      const Vec3 q = test::uniform_in(pick, Vec3::Zero(), hi);
+      for (int t = 0; t < 2; ++t) ASSERT_EQ(r->nearest(t, q, false), r->nearest(t, q, true)) << k;
+    }
+  }
+  BoxWorld inf(Aabb{Vec3::Zero(), Vec3(std::numeric_limits<double>::infinity(), 10, 10)}, 0.1);
+  test::OwnedRrt r;
+  InlinePath<64> out;
+  rt::Rng g(1);
+  EXPECT_EQ(r->plan_path(inf, Vec3(1, 1, 1), Vec3(3, 1, 1), g, out).status, RrtStatus::kBadBounds);
 }
 
 TEST(Rrt, DefinedFailures) {

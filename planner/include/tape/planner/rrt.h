@@ -66,7 +66,7 @@ enum class RrtStatus : std::uint8_t {
   kIterationLimit,  // no connection within max_iterations
   kNodeLimit,       // the node capacity was reached first
   kPathOverflow,    // the path does not fit max_path_points or the output
-  kBadBounds,       // xi_e.bounds() empty, or no memory
+  kBadBounds,       // xi_e.bounds() empty or not finite, or no memory
 };
 const char* to_string(RrtStatus s);
 
@@ -104,6 +104,10 @@ class RrtRope {
   // O(nodes).
   std::int32_t nearest(int tree, const Vec3& q, bool brute) const;
   std::uint32_t tree_size(int tree) const { return tree_count_[tree]; }
+  // Cells of the last query's nearest-neighbour grid (at most limits().grid_cells). For tests.
+  std::uint64_t grid_cells_used() const {
+    return static_cast<std::uint64_t>(dims_[0]) * static_cast<std::uint64_t>(dims_[1]) * static_cast<std::uint64_t>(dims_[2]);
+  }
   // Trees this small are searched by brute force: cheaper than a shell of cells.
   static constexpr std::uint32_t kBruteNodes = 16;
 
