@@ -87,8 +87,8 @@ struct RrtResult {
 
 class RrtRope {
  public:
-  // Declares "rrt.nodes", "rrt.index", "rrt.grid", "rrt.bits", "rrt.path_a/b/c" (raw path, rope scratch,
-  // shortened path). O(1).
+  // Declares "rrt.nodes", "rrt.index", "rrt.grid", "rrt.bits", "rrt.path_a/b/c" (raw path, rope
+  // scratch, shortened path). O(1).
   static void plan(rt::MemoryPlan& plan, const RrtLimits& limits);
   bool init(rt::Carver& carver, const RrtLimits& limits);
   bool initialised() const { return nodes_ != nullptr; }
@@ -106,7 +106,8 @@ class RrtRope {
   std::uint32_t tree_size(int tree) const { return tree_count_[tree]; }
   // Cells of the last query's nearest-neighbour grid (at most limits().grid_cells). For tests.
   std::uint64_t grid_cells_used() const {
-    return static_cast<std::uint64_t>(dims_[0]) * static_cast<std::uint64_t>(dims_[1]) * static_cast<std::uint64_t>(dims_[2]);
+    return static_cast<std::uint64_t>(dims_[0]) * static_cast<std::uint64_t>(dims_[1]) *
+           static_cast<std::uint64_t>(dims_[2]);
   }
   // Trees this small are searched by brute force: cheaper than a shell of cells.
   static constexpr std::uint32_t kBruteNodes = 16;
