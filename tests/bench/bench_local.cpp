@@ -119,7 +119,12 @@ int main(int argc, char** argv) {
   const planner::Aabb v = g.bounds();
   auto random_xi = [&]() {
     for (int k = 0; k < 100000; ++k) {
-      const Vec3 p(rng.uniform(v.lo.x(), v.hi.x()), rng.uniform(v.lo.y(), v.hi.y()), rng.uniform(v.lo.z(), v.hi.z()));
+      // Draws z, y, x, one per statement: the order x86-64 evaluated them in as arguments (C++
+      // leaves it open, aarch64 went the other way), so the inputs are the same on both.
+      const double pz = rng.uniform(v.lo.z(), v.hi.z());
+      const double py = rng.uniform(v.lo.y(), v.hi.y());
+      const double px = rng.uniform(v.lo.x(), v.hi.x());
+      const Vec3 p(px, py, pz);
       if (map.in_xi_at(p)) return p;
     }
     return world->home();

@@ -81,7 +81,12 @@ World& world(int which) {
   rt::Rng rng(3);
   const Aabb b = w->map.grid().bounds();
   while (w->free_points.size() < 4096) {
-    const Vec3 p(rng.uniform(b.lo.x(), b.hi.x()), rng.uniform(b.lo.y(), b.hi.y()), rng.uniform(b.lo.z(), b.hi.z()));
+    // Draws z, y, x, one per statement: the order x86-64 evaluated them in as arguments (C++
+    // leaves it open, aarch64 went the other way), so the inputs are the same on both.
+    const double pz = rng.uniform(b.lo.z(), b.hi.z());
+    const double py = rng.uniform(b.lo.y(), b.hi.y());
+    const double px = rng.uniform(b.lo.x(), b.hi.x());
+    const Vec3 p(px, py, pz);
     if (w->map.in_xi_at(p)) w->free_points.push_back(p);
   }
   return *w;
@@ -153,7 +158,8 @@ std::vector<std::pair<Vec3, Vec3>> segments(World& w) {
   rt::Rng rng(5);
   const Aabb b = w.map.grid().bounds();
   for (const Vec3& p : w.free_points) {
-    Vec3 d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.2, 0.2));
+    const double dz = rng.uniform(-0.2, 0.2), dy = rng.uniform(-1, 1), dx = rng.uniform(-1, 1);
+    Vec3 d(dx, dy, dz);
     d.normalize();
     Vec3 q = p + 10.0 * d;
     q = q.cwiseMax(b.lo + Vec3::Constant(0.01)).cwiseMin(b.hi - Vec3::Constant(0.01));

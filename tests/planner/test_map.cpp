@@ -189,14 +189,20 @@ TEST(PlannerMap, SegmentQueriesAgreeWithDenseSampling) {
   f.fill(Vec3(0.2, 0.2, 0.2), Vec3(7.8, 7.8, 7.8), Occupancy::kFree);
   rt::Rng rng(11);
   for (int k = 0; k < 40; ++k) {  // random occupied boxes
-    const Vec3 c(rng.uniform(1, 7), rng.uniform(1, 7), rng.uniform(1, 7));
-    const Vec3 h(rng.uniform(0.1, 0.6), rng.uniform(0.1, 0.6), rng.uniform(0.1, 0.6));
+    // Draws z, y, x, one per statement: the order x86-64 evaluated them in as arguments (C++
+    // leaves it open, aarch64 went the other way), so the inputs are the same on both.
+    const double cz = rng.uniform(1, 7), cy = rng.uniform(1, 7), cx = rng.uniform(1, 7);
+    const Vec3 c(cx, cy, cz);
+    const double hz = rng.uniform(0.1, 0.6), hy = rng.uniform(0.1, 0.6), hx = rng.uniform(0.1, 0.6);
+    const Vec3 h(hx, hy, hz);
     f.fill(c - h, c + h, Occupancy::kOccupied);
   }
   int blocked = 0;
   for (int k = 0; k < 2000; ++k) {
-    const Vec3 a(rng.uniform(0.5, 7.5), rng.uniform(0.5, 7.5), rng.uniform(0.5, 7.5));
-    const Vec3 b(rng.uniform(0.5, 7.5), rng.uniform(0.5, 7.5), rng.uniform(0.5, 7.5));
+    const double az = rng.uniform(0.5, 7.5), ay = rng.uniform(0.5, 7.5), ax = rng.uniform(0.5, 7.5);
+    const Vec3 a(ax, ay, az);
+    const double bz = rng.uniform(0.5, 7.5), by = rng.uniform(0.5, 7.5), bx = rng.uniform(0.5, 7.5);
+    const Vec3 b(bx, by, bz);
     for (const CollisionSpace* view : {&f.map.obstacles(), &f.map.xi()}) {
       const bool free = view->segment_free(a, b);
       if (sampled_blocked(f.map, *view, a, b, 1e-6)) {
