@@ -90,7 +90,7 @@ void RrtRope::reset_trees(const Aabb& bounds, double step) {
   node_count_ = 0;
   tree_count_[0] = tree_count_[1] = 0;
   // The heads need no clearing: a cell's head is read only when its bit is set.
-  const std::size_t words = bit_words(static_cast<std::uint32_t>(dims_[0] * dims_[1] * dims_[2]));
+  const std::size_t words = bit_words(static_cast<std::uint32_t>(grid_cells_used()));
   for (int t = 0; t < 2; ++t) std::fill(bits_[t], bits_[t] + words, std::uint64_t{0});
 }
 
@@ -126,16 +126,23 @@ std::int32_t RrtRope::add_node(int tree, const Vec3& p, std::int32_t parent) {
   return id;
 }
 
+namespace {
+// The running minimum of (squared distance, id): the same node whatever order the candidates come
+// in, so the grid's shells and brute force agree.
+inline void keep_nearer(std::int32_t id, double d, std::int32_t* best, double* bd) {
+  if (d < *bd || (d == *bd && id < *best)) {
+    *bd = d;
+    *best = id;
+  }
+}
+}  // namespace
+
 std::int32_t RrtRope::nearest_brute(int tree, const Vec3& q) const {
   std::int32_t best = -1;
   double bd = std::numeric_limits<double>::infinity();
   for (std::uint32_t k = 0; k < tree_count_[tree]; ++k) {
     const std::int32_t id = index_[tree][k];
-    const double d = (nodes_[id].p - q).squaredNorm();
-    if (d < bd || (d == bd && id < best)) {
-      bd = d;
-      best = id;
-    }
+    keep_nearer(id, (nodes_[id].p - q).squaredNorm(), &best, &bd);
   }
   return best;
 }
@@ -157,13 +164,8 @@ std::int32_t RrtRope::nearest(int tree, const Vec3& q, bool brute) const {
   double bd = std::numeric_limits<double>::infinity();
   const std::uint64_t* bits = bits_[tree];
   const auto scan = [&](std::uint32_t k) {
-    for (std::int32_t id = head_[tree][k]; id >= 0; id = nodes_[id].next) {
-      const double d = (nodes_[id].p - q).squaredNorm();
-      if (d < bd || (d == bd && id < best)) {  // (the minimum of (d, id): any visiting order)
-        bd = d;
-        best = id;
-      }
-    }
+    for (std::int32_t id = head_[tree][k]; id >= 0; id = nodes_[id].next)
+      keep_nearer(id, (nodes_[id].p - q).squaredNorm(), &best, &bd);
   };
   std::uint64_t visited = 0;
   const std::uint64_t budget = 2ull * tree_count_[tree] + 27;
