@@ -5,7 +5,7 @@ target_link_libraries(bench_rt PRIVATE tape::rt benchmark::benchmark tape_flags)
 
 # The planner map against OctoMap on the same geometry (DESIGN.md §5, issue 3's frontier figure).
 add_executable(bench_map bench_map.cpp)
-target_link_libraries(bench_map PRIVATE tape::fi tape::planner tape::octomap benchmark::benchmark tape_flags)
+target_link_libraries(bench_map PRIVATE tape_planner_testworld tape::fi tape::planner tape::octomap benchmark::benchmark tape_flags)
 target_compile_definitions(bench_map PRIVATE TAPE_SHARED_DIR="${TAPE_SHARED_DIR}")
 
 # The TSP solver vs the TSPLIB optima and NN + 2-opt (reads ../shared/data/tsplib in place; the
@@ -27,4 +27,4 @@ target_link_libraries(bench_planner PRIVATE tape_planner_testworld tape::planner
 
 # The local cycle (Alg. 3) with >= 10 contacts on a stope-sized map (issue 4's figure).
 add_executable(bench_local bench_local.cpp)
-target_link_libraries(bench_local PRIVATE tape::hil tape::planner tape_flags)
+target_link_libraries(bench_local PRIVATE tape_planner_testworld tape::hil tape::planner tape_flags)

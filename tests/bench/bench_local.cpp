@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "random_world.h"
 #include "sim/world.h"
 #include "tape/planner/local_planner.h"
 #include "tape/planner/map.h"
@@ -119,12 +120,7 @@ int main(int argc, char** argv) {
   const planner::Aabb v = g.bounds();
   auto random_xi = [&]() {
     for (int k = 0; k < 100000; ++k) {
-      // Draws z, y, x, one per statement: the order x86-64 evaluated them in as arguments (C++
-      // leaves it open, aarch64 went the other way), so the inputs are the same on both.
-      const double pz = rng.uniform(v.lo.z(), v.hi.z());
-      const double py = rng.uniform(v.lo.y(), v.hi.y());
-      const double px = rng.uniform(v.lo.x(), v.hi.x());
-      const Vec3 p(px, py, pz);
+      const Vec3 p = test::uniform_in(rng, v.lo, v.hi);
       if (map.in_xi_at(p)) return p;
     }
     return world->home();

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "random_world.h"
 #include "tape/fi/octomap_ingest.h"
 #include "tape/planner/map.h"
 #include "tape/rt/memory_plan.h"
@@ -81,12 +82,7 @@ World& world(int which) {
   rt::Rng rng(3);
   const Aabb b = w->map.grid().bounds();
   while (w->free_points.size() < 4096) {
-    // Draws z, y, x, one per statement: the order x86-64 evaluated them in as arguments (C++
-    // leaves it open, aarch64 went the other way), so the inputs are the same on both.
-    const double pz = rng.uniform(b.lo.z(), b.hi.z());
-    const double py = rng.uniform(b.lo.y(), b.hi.y());
-    const double px = rng.uniform(b.lo.x(), b.hi.x());
-    const Vec3 p(px, py, pz);
+    const Vec3 p = test::uniform_in(rng, b.lo, b.hi);
     if (w->map.in_xi_at(p)) w->free_points.push_back(p);
   }
   return *w;
@@ -158,8 +154,7 @@ std::vector<std::pair<Vec3, Vec3>> segments(World& w) {
   rt::Rng rng(5);
   const Aabb b = w.map.grid().bounds();
   for (const Vec3& p : w.free_points) {
-    const double dz = rng.uniform(-0.2, 0.2), dy = rng.uniform(-1, 1), dx = rng.uniform(-1, 1);
-    Vec3 d(dx, dy, dz);
+    Vec3 d = test::uniform_in(rng, Vec3(-1, -1, -0.2), Vec3(1, 1, 0.2));
     d.normalize();
     Vec3 q = p + 10.0 * d;
     q = q.cwiseMax(b.lo + Vec3::Constant(0.01)).cwiseMin(b.hi - Vec3::Constant(0.01));

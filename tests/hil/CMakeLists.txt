@@ -91,7 +91,7 @@ tape_cli(cli_can_rig_short "-DCMD=${tape_cmd}|can|rig|--duration|5|--can-faults|
 tape_cli(cli_can_rig_bad_faults "-DCMD=${tape_cmd}|can|rig|--can-faults|loss=2" -DRC=nonzero
          "-DERR_REGEX=^tape: error: can rig: --can-faults: loss=2: must be in \\[0, 1\\]" -DERR_LINES=1)
 # The simulator's ground truth, sensing, true tether and pictures (hil/src/sim).
-tape_test(test_hil_world SOURCES test_world.cpp LIBS tape::hil)
+tape_test(test_hil_world SOURCES test_world.cpp LIBS tape::hil tape_planner_testworld)
 tape_test(test_hil_world_files SOURCES test_world_files.cpp LIBS tape::hil)
 tape_test(test_hil_mapper SOURCES test_mapper.cpp LIBS tape::hil)
 tape_test(test_hil_true_tether SOURCES test_true_tether.cpp LIBS tape::hil tape_planner_testworld)

@@ -200,10 +200,7 @@ TEST(TrueTether, EveryFlightFlownBackUnwindsCompletely) {
     rt::Rng rng(static_cast<std::uint64_t>(f) + 1);
     std::vector<Vec3> route{home};
     while (route.size() < 12) {
-      // Draws z, y, x, one per statement: the order x86-64 evaluated them in as arguments (C++
-      // leaves it open, aarch64 went the other way), so the inputs are the same on both.
-      const double qz = rng.uniform(0.2, 4.8), qy = rng.uniform(0.2, 11.8), qx = rng.uniform(0.2, 11.8);
-      const Vec3 q(qx, qy, qz);
+      const Vec3 q = test::uniform_in(rng, Vec3(0.2, 0.2, 0.2), Vec3(11.8, 11.8, 4.8));
       if (w->xi().segment_free(route.back(), q)) route.push_back(q);
     }
     TrueTether t(w->truth(), home);

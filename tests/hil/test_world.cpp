@@ -6,6 +6,7 @@
 #include <string>
 #include <utility>
 
+#include "random_world.h"
 #include "sim/grid_dda.h"
 #include "sim/world.h"
 #include "sim_fixture.h"
@@ -309,13 +310,7 @@ TEST(World, FastSegmentTestAnswersAsTheCheckedWalk) {
     };
     const Vec3 a = point();
     // Short segments too, so that free ones are common.
-    Vec3 b;
-    if (k % 2) {
-      b = point();
-    } else {  // z, y, x: the order x86-64 evaluated these draws in as arguments
-      const double dz = rng.uniform(-3, 3), dy = rng.uniform(-3, 3), dx = rng.uniform(-3, 3);
-      b = a + Vec3(dx, dy, dz);
-    }
+    const Vec3 b = k % 2 ? point() : Vec3(a + test::uniform_in(rng, Vec3::Constant(-3), Vec3::Constant(3)));
     outside += !box.contains(a) || !box.contains(b);
     for (const auto& [mask, value] : {std::pair<std::uint8_t, std::uint8_t>{World::kSolid, 0}, {World::kXi, World::kXi}}) {
       const bool fast = dda::segment_matches(g, w.cells(), mask, value, a, b);
@@ -329,10 +324,7 @@ TEST(World, FastSegmentTestAnswersAsTheCheckedWalk) {
   // x · (1 / 2^k) is x / 2^k; a cell that is not a power of two is divided.
   for (double cell : {0.25, 2.0, 0.125, 0.3}) {
     for (int k = 0; k < 1000; ++k) {
-      // Draws z, y, x, one per statement: the order x86-64 evaluated them in as arguments (C++
-      // leaves it open, aarch64 went the other way), so the inputs are the same on both.
-      const double xz = rng.uniform(-1e-3, 1e-3), xy = rng.uniform(-1, 1), xx = rng.uniform(-500, 500);
-      const Vec3 x(xx, xy, xz);
+      const Vec3 x = test::uniform_in(rng, Vec3(-500, -1, -1e-3), Vec3(500, 1, 1e-3));
       const Vec3 q = planner::grid_walk::in_cells(x, cell), r = x / cell;
       ASSERT_TRUE(q.x() == r.x() && q.y() == r.y() && q.z() == r.z()) << cell;
     }

@@ -4,6 +4,7 @@
 #include <set>
 #include <vector>
 
+#include "random_world.h"
 #include "map_fixture.h"
 #include "tape/rt/alloc_guard.h"
 #include "tape/rt/prng.h"
@@ -189,20 +190,14 @@ TEST(PlannerMap, SegmentQueriesAgreeWithDenseSampling) {
   f.fill(Vec3(0.2, 0.2, 0.2), Vec3(7.8, 7.8, 7.8), Occupancy::kFree);
   rt::Rng rng(11);
   for (int k = 0; k < 40; ++k) {  // random occupied boxes
-    // Draws z, y, x, one per statement: the order x86-64 evaluated them in as arguments (C++
-    // leaves it open, aarch64 went the other way), so the inputs are the same on both.
-    const double cz = rng.uniform(1, 7), cy = rng.uniform(1, 7), cx = rng.uniform(1, 7);
-    const Vec3 c(cx, cy, cz);
-    const double hz = rng.uniform(0.1, 0.6), hy = rng.uniform(0.1, 0.6), hx = rng.uniform(0.1, 0.6);
-    const Vec3 h(hx, hy, hz);
+    const Vec3 c = test::uniform_in(rng, Vec3::Constant(1), Vec3::Constant(7));
+    const Vec3 h = test::uniform_in(rng, Vec3::Constant(0.1), Vec3::Constant(0.6));
     f.fill(c - h, c + h, Occupancy::kOccupied);
   }
   int blocked = 0;
   for (int k = 0; k < 2000; ++k) {
-    const double az = rng.uniform(0.5, 7.5), ay = rng.uniform(0.5, 7.5), ax = rng.uniform(0.5, 7.5);
-    const Vec3 a(ax, ay, az);
-    const double bz = rng.uniform(0.5, 7.5), by = rng.uniform(0.5, 7.5), bx = rng.uniform(0.5, 7.5);
-    const Vec3 b(bx, by, bz);
+    const Vec3 a = test::uniform_in(rng, Vec3::Constant(0.5), Vec3::Constant(7.5));
+    const Vec3 b = test::uniform_in(rng, Vec3::Constant(0.5), Vec3::Constant(7.5));
     for (const CollisionSpace* view : {&f.map.obstacles(), &f.map.xi()}) {
       const bool free = view->segment_free(a, b);
       if (sampled_blocked(f.map, *view, a, b, 1e-6)) {
