@@ -88,6 +88,8 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   g.l_max = config.l_max;
   g.max_idle_cycles = config.max_idle_global_cycles;
   g.incremental_clusters = config.incremental_clusters;
+  g.goal_hold_radius = config.goal_hold_radius;
+  g.goal_hysteresis_share = config.goal_hysteresis_share;
   global_.set_config(g);
   global_.reset(home, config.filters);
   LocalConfig lc = local_.config();

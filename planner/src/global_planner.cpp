@@ -112,17 +112,36 @@ bool GlobalPlanner::idle(const Vec3& drone, bool map_changed) const {
   return true;
 }
 
-void GlobalPlanner::hold_goal(int n, const TspWarmStart& warm, const TspBudget& budget) {
+void GlobalPlanner::hold_goal(int n, std::span<const Cluster> clusters, const TspWarmStart& warm,
+                              const TspBudget& budget) {
   if (config_.goal_hysteresis <= 0.0 || prev_goal_id_ < 0) return;
   int g = 2;  // the last goal's node, if it is still in the tour
   while (g < n && node_id_[static_cast<std::size_t>(g)] != prev_goal_id_) ++g;
+  if (g >= n && config_.goal_hold_radius > 0.0) {
+    // Else the viewpoint nearest to where the last goal was, within goal_hold_radius: the same
+    // place. Clusters are cut afresh as the frontier changes (max_cluster_extent), and in a
+    // large open stope nearly every viewpoint moves by more than the roadmap's match distance
+    // at every scan, so by identity alone the goal was chosen anew twice a second and the drone
+    // drifted between goals 20 m apart in turns (stope-large seed 1: 254 clusters, a new goal
+    // at almost every cycle for minutes).
+    double best = config_.goal_hold_radius * config_.goal_hold_radius;
+    for (int j = 2; j < n; ++j) {
+      const Vec3& vp = clusters[static_cast<std::size_t>(node_cluster_[static_cast<std::size_t>(j)])].viewpoint;
+      const double d2 = (vp - prev_goal_pos_).squaredNorm();
+      if (d2 <= best) {
+        best = d2;
+        g = j;
+      }
+    }
+  }
   if (g >= n) goal_switches_ = 0;  // reached and cleared, or set aside: a fresh choice
   // The margin doubles with every switch away from a goal still in the tour (up to 2^5): the
   // local planner's detours for the tether are not in the estimates, so the drone can fly a
   // detour towards one goal, find the other cheaper from there, and the same back (measured:
   // stope-narrow seed 1, two goals 10 m apart in turns for 2000 s). A switch that saves more
   // than the margin still happens; each one makes the next one dearer.
-  const double margin = config_.goal_hysteresis * static_cast<double>(1 << std::min(goal_switches_, 5));
+  const double margin = std::max(config_.goal_hysteresis * static_cast<double>(1 << std::min(goal_switches_, 5)),
+                                 config_.goal_hysteresis_share * out_.tsp.length);
   out_.goal_margin = margin;
   if (g >= n || order_[1] == g) return;
   // The best tour with the last goal first: the same solve with every other first leg made
@@ -294,7 +313,7 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
     warm.order_n = static_cast<int>(prev_order_ids_.size());
     out_.tsp = tsp_.solve_open(cost_, n, kDroneNode, kHomeNode, warm, budget, order_.data());
     if (out_.tsp.ok()) {
-      hold_goal(n, warm, budget);
+      hold_goal(n, clusters, warm, budget);
       goal_node = order_[1];
       prev_order_ids_.clear();
       for (int i = 0; i < n; ++i) prev_order_ids_.push_back(node_id_[static_cast<std::size_t>(order_[static_cast<std::size_t>(i)])]);
@@ -328,6 +347,7 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
   out_.have_goal = true;
   prev_goal_id_ = node_id_[static_cast<std::size_t>(goal_node)];
   const std::int32_t gc = node_cluster_[static_cast<std::size_t>(goal_node)];
+  prev_goal_pos_ = clusters[static_cast<std::size_t>(gc)].viewpoint;
   out_.goal_cluster = gc;
   out_.goal = clusters[static_cast<std::size_t>(gc)].viewpoint;
   out_.goal_id = roadmap_.slot_id(slot_of_[static_cast<std::size_t>(gc)]);

@@ -275,3 +275,50 @@ TEST(GlobalPlanner, GoalSwitchesBackAndForthDieOut) {
   EXPECT_LE(last_on, 1);
   EXPECT_GT(margin, c_on.goal_hysteresis);
 }
+
+// Clusters are cut afresh as the frontier changes, so their viewpoints move, and a viewpoint that
+// moved more than the roadmap's match distance is a new slot: held by identity alone, every such
+// cycle is a fresh choice. Here the frontier's face moves by 1 m at every cycle (x = 16 / 17)
+// while the drone crosses the room as above: held by place (goal_hold_radius), the goal stays
+// where it was more often than held by identity. The share of the tour widens the margin.
+TEST(GlobalPlanner, TheGoalIsHeldByPlaceWhenItsClusterIsCutAfresh) {
+  Room f;
+  Global place, id;
+  const Vec3 home(2, 10, 3);
+  GlobalConfig c_place, c_id;
+  c_place.goal_hold_radius = 2.0;
+  c_place.goal_hysteresis_share = 0.05;
+  c_id.goal_hold_radius = 0.0;
+  c_id.goal_hysteresis_share = 0.0;
+  place.gp.reset(home, {});
+  id.gp.reset(home, {});
+  place.gp.set_config(c_place);
+  id.gp.set_config(c_id);
+  fly(place.gp, f.map, home, Vec3(12, 17, 3));
+  fly(id.gp, f.map, home, Vec3(12, 17, 3));
+  int moves_place = 0, moves_id = 0, held_place = 0, held_id = 0;
+  Vec3 goal_place = Vec3::Constant(-100), goal_id = Vec3::Constant(-100);
+  for (int k = 0; k <= 60; ++k) {
+    f.fill(Vec3(16, 0.6, 0.6), Vec3(17, 19.4, 5.4), k % 2 ? Occupancy::kFree : Occupancy::kUnknown);
+    const Vec3 drone(12, 17.0 - 14.0 * k / 60.0, 3);
+    place.gp.observe_drone(f.map, drone);
+    id.gp.observe_drone(f.map, drone);
+    const GlobalOutput& a = place.gp.cycle(f.map, drone, {}, 0);
+    ASSERT_TRUE(a.have_goal);
+    if ((a.goal - goal_place).norm() > 2.5) ++moves_place;
+    goal_place = a.goal;
+    held_place += a.goal_held;
+    if (a.goal_margin > 0.0 && !a.goal_held) {
+      EXPECT_GE(a.goal_margin, 0.05 * a.tsp.length - 1e-9) << k;
+    }
+    const GlobalOutput& b = id.gp.cycle(f.map, drone, {}, 0);
+    ASSERT_TRUE(b.have_goal);
+    if ((b.goal - goal_id).norm() > 2.5) ++moves_id;
+    goal_id = b.goal;
+    held_id += b.goal_held;
+  }
+  std::printf("goal moves > 2.5 m: held by place %d (held %d), by identity %d (held %d)\n", moves_place, held_place,
+              moves_id, held_id);
+  EXPECT_GT(held_place, held_id);
+  EXPECT_LT(moves_place, moves_id);
+}

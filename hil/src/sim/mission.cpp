@@ -123,6 +123,8 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   if (const char* v = std::getenv("TAPE_DEBUG_IDLE_CYCLES")) ec.max_idle_global_cycles = std::atoi(v);  // experiments
   if (std::getenv("TAPE_DEBUG_NO_RETRACE")) ec.retrace_home = false;  // experiments
   if (std::getenv("TAPE_DEBUG_INCREMENTAL_CLUSTERS")) ec.incremental_clusters = true;  // experiments
+  if (const char* v = std::getenv("TAPE_DEBUG_HOLD_RADIUS")) ec.goal_hold_radius = std::atof(v);  // experiments
+  if (const char* v = std::getenv("TAPE_DEBUG_HOLD_SHARE")) ec.goal_hysteresis_share = std::atof(v);  // experiments
   m->lidar_rng_.reseed(c.seed, 0x4C69444152ull);  // "LiDAR": its own stream, independent of the planner's
   m->explorer_->start(w.home(), ec);
   if (!(m->planner_ = make_endpoint(c, lim, ec, w.home(), *m->explorer_, error))) return nullptr;
@@ -244,6 +246,13 @@ void Mission::global_task(void* self, const rt::Tick& t) {
   rec.begin();
   m->last_global_ = m->planner_->global_cycle(in, rec.probe());
   m->result_.heap_allocations_after_init += guard.allocations();
+  if (std::getenv("TAPE_DEBUG_GLOBAL")) {
+    const planner::GlobalOutput& g = m->last_global_;
+    if (!g.idle)
+      std::fprintf(stderr, "g t=%.1f goal=%u (%.1f %.1f %.1f) held=%d margin=%.0f tour=%.1f clusters=%u reachable=%u aside=%u\n",
+                   rt::to_seconds(t.release), g.goal_id, g.goal.x(), g.goal.y(), g.goal.z(), g.goal_held ? 1 : 0,
+                   g.goal_margin, g.tour_length, g.clusters, g.reachable, g.set_aside);
+  }
   if (m->snapshot_) m->snapshot_->maybe_capture(*m, rt::to_seconds(t.release));
 }
 
@@ -350,6 +359,18 @@ void Mission::local_task(void* self, const rt::Tick& t) {
         const planner::CollisionSpace& obst = m->explorer_->map().obstacles();
         const planner::TetherPrediction pr = predict(model, obst, dense), pf = predict(model, obst, dense2);
         std::fprintf(stderr, "  raw chain (%zu crumbs): max %.1f end %.1f cp %u\n", crumbs.size(), pr.max_length, pr.end_length, pr.end_contacts);
+        {  // The explorer's way home (the crumbs still ahead and the vias), reversed, unshortened.
+          const auto wh = m->explorer_->way_home();
+          std::vector<Vec3> wchain{m->pos_};
+          wchain.insert(wchain.end(), wh.rbegin(), wh.rend());
+          planner::Path dw;
+          static std::vector<Vec3> memw(std::size_t{1} << 20);
+          dw.init(memw.data(), memw.size());
+          planner::densify(wchain, 0.1, dw);
+          const planner::TetherPrediction pw = predict(model, obst, dw);
+          std::fprintf(stderr, "  way home (%zu points): max %.1f end %.1f cp %u\n", wh.size(), pw.max_length, pw.end_length,
+                       pw.end_contacts);
+        }
         int blocked_obst = 0, blocked_xi = 0, blocked_truth = 0;
         for (std::size_t i = 1; i < crumbs.size(); ++i) {
           blocked_obst += !obst.segment_free(crumbs[i - 1], crumbs[i]);

@@ -87,6 +87,8 @@ struct ExplorerConfig {
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
   rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
   int max_idle_global_cycles = 10;   // GlobalConfig::max_idle_cycles (0: solve every cycle)
+  double goal_hold_radius = 0.0;       // GlobalConfig::goal_hold_radius (off: see there)
+  double goal_hysteresis_share = 0.0;  // GlobalConfig::goal_hysteresis_share (off: see there)
   bool retrace_home = true;          // LocalConfig::retrace_home
   // A mission that comes home with nothing left to explore, while goals were set aside this
   // sortie because every path there needed more than l_max (the tether was wound round the
@@ -166,6 +168,8 @@ class Explorer {
   const ExplorerConfig& config() const { return config_; }
   const Vec3& home() const { return home_; }
   std::span<const Vec3> path() const { return path_.span(); }
+  // On the way home, the breadcrumbs (and vias) still ahead, home first: the retrace's input.
+  std::span<const Vec3> way_home();
 
  private:
   bool path_ahead_free(const Vec3& pos) const;
@@ -173,7 +177,6 @@ class Explorer {
   void retrace_home(const Vec3& pos);
   void emit_setpoints(const Vec3& pos);
   void follow_way_home(const Vec3& prev, const Vec3& pos);
-  std::span<const Vec3> way_home();
 
   ExplorerLimits limits_{};
   ExplorerConfig config_{};

@@ -71,6 +71,20 @@ struct GlobalConfig {
   // switch away from a goal that is still in the tour (up to 32×), and starts again at this when
   // the last goal leaves it (reached and cleared, or set aside). ≤ 0: off.
   double goal_hysteresis = 2.0;
+  // The last goal is the one in the tour with its identity (Roadmap::slot_id), else, with a
+  // radius > 0, the viewpoint nearest to where it was within that many metres: clusters are cut
+  // afresh as the frontier changes, and in a large open stope nearly every viewpoint moves by
+  // more than the roadmap's match distance at every scan (stope-large seed 1: 254 clusters, a
+  // goal 5+ m from the last one 54 times per 100 s). And the margin is at least this share of
+  // the tour's length: tours through ~250 viewpoints differ by a few per cent from one cycle to
+  // the next. Off by default: with 2 m and 3 % the goal jumped 14 times per 100 s, stope-large
+  // seed 1 flew 1239 m instead of 1523, hall-cluttered seeds 1–24 527 m instead of 639 (TSP
+  // 322 instead of 342), but 4 of those 24 TAPE missions and 1 of 24 on stope-incline broke
+  // L_MAX or came home wound (0 of 72 with it off): the way home's retrace, shortened by its
+  // fan, was predicted to stay wound and then wound the tether (hall-cluttered seed 8: 130 m).
+  // Not solved (hil/README.md, stop 26).
+  double goal_hold_radius = 0.0;
+  double goal_hysteresis_share = 0.0;
 
   // The defaults before the global cycle's speed-up (bench_global --compare measures against it).
   static GlobalConfig legacy() {
@@ -158,7 +172,7 @@ class GlobalPlanner {
  private:
   bool idle(const Vec3& drone, bool map_changed) const;
   // GlobalConfig::goal_hysteresis: a second solve with the last goal first, kept if not much longer.
-  void hold_goal(int n, const TspWarmStart& warm, const TspBudget& budget);
+  void hold_goal(int n, std::span<const Cluster> clusters, const TspWarmStart& warm, const TspBudget& budget);
 
   GlobalLimits limits_{};
   GlobalConfig config_{};
@@ -176,6 +190,7 @@ class GlobalPlanner {
   rt::BoundedVector<std::int32_t> prev_order_ids_;
   rt::BoundedVector<std::int32_t> held_;           // hold_goal()'s order
   std::int32_t prev_goal_id_ = -1;          // node ID of the last goal (−1: none)
+  Vec3 prev_goal_pos_ = Vec3::Zero();       // … and its viewpoint
   std::uint64_t aside_forgotten_ = 0;
   int goal_switches_ = 0;                   // switches away from goals still in the tour, since
                                             // the last goal left it (hold_goal()'s margin)
