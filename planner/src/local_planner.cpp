@@ -291,6 +291,31 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
     }
   }
 
+  // The retrace predicted to leave the tether wound (its bridges are random, and one may cut a
+  // loop the flight went round): built again with other bridge seeds, up to kRetraceRebuilds
+  // times, and the first one predicted to bring the tether home takes its place. On the way
+  // home only; one more retrace and prediction per try.
+  if (retrace) {
+    OptionScore& first = result_.options[static_cast<int>(PathOption::kHGt)];
+    if (first.built && first.ok && !recovers(first, rth)) {
+      Path& p = paths_[static_cast<int>(PathOption::kHGt)];
+      bool found = false;
+      for (std::uint64_t t = 1; t <= kRetraceRebuilds && !found; ++t) {
+        OptionScore again;
+        again.built = true;
+        if (!build_retrace(map, current, home, flight, seed ^ (t * 0x9E3779B97F4A7C15ull), p)) continue;
+        ++result_.predictions;
+        score_path(map, tether, p.span(), again);
+        if (again.ok && recovers(again, rth)) {
+          first = again;
+          found = true;
+          ++result_.retrace_rebuilt;
+        }
+      }
+      if (!found && !build_retrace(map, current, home, flight, seed, p)) p.clear();  // the first one again
+    }
+  }
+
   // Line 16: the option with the least f (ties: the earlier option, T_G first). On the way home
   // the options predicted to bring the tether home too come first (recovers()).
   // On the way home T^t_CPG competes only while the retrace does not bring the tether home: the

@@ -194,3 +194,21 @@ TEST(Mission, WithNoOptionPredictedHomeTheRetraceIsFlown) {
   EXPECT_LE(r.model_final_tether_m, 0.5);
   EXPECT_LE(r.max_tether_m, r.l_max_m);
 }
+
+// On the way home a retrace predicted to leave the tether wound is built again with other bridge
+// seeds (planner::LocalPlanner::kRetraceRebuilds). With goals held by place, seed 8 of the hall
+// went home from 47 m with 7 contacts, one of its retraces (a bridge cutting a loop) was
+// predicted to end with 90 m, was flown, and the drone came home with 130 m out.
+TEST(Mission, AWoundRetraceIsBuiltAgain) {
+  MissionConfig c;
+  c.world = "hall-cluttered";
+  c.seed = 8;
+  c.goal_hold_radius = 2.0;
+  c.goal_hysteresis_share = 0.03;
+  auto m = make(c);
+  ASSERT_TRUE(m);
+  const auto& r = m->run();
+  EXPECT_TRUE(r.returned_home) << r.end_state;
+  EXPECT_LE(r.final_tether_m, 0.5);
+  EXPECT_LE(r.max_tether_m, r.l_max_m);
+}

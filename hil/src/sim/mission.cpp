@@ -123,6 +123,8 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   if (const char* v = std::getenv("TAPE_DEBUG_IDLE_CYCLES")) ec.max_idle_global_cycles = std::atoi(v);  // experiments
   if (std::getenv("TAPE_DEBUG_NO_RETRACE")) ec.retrace_home = false;  // experiments
   if (std::getenv("TAPE_DEBUG_INCREMENTAL_CLUSTERS")) ec.incremental_clusters = true;  // experiments
+  ec.goal_hold_radius = c.goal_hold_radius;
+  ec.goal_hysteresis_share = c.goal_hysteresis_share;
   if (const char* v = std::getenv("TAPE_DEBUG_HOLD_RADIUS")) ec.goal_hold_radius = std::atof(v);  // experiments
   if (const char* v = std::getenv("TAPE_DEBUG_HOLD_SHARE")) ec.goal_hysteresis_share = std::atof(v);  // experiments
   m->lidar_rng_.reseed(c.seed, 0x4C69444152ull);  // "LiDAR": its own stream, independent of the planner's
@@ -309,10 +311,10 @@ void Mission::local_task(void* self, const rt::Tick& t) {
   const planner::PlannerOutput& out = m->planner_->output();
   if (out.replanned && std::getenv("TAPE_DEBUG_LOCAL")) {
     const planner::LocalPlan& lp = m->explorer_->local().result();
-    std::fprintf(stderr, "t=%.1f %s pos=(%.1f %.1f %.1f) goal=(%.1f %.1f %.1f) L=%.1f cp=%u chosen=%s q=%u fail=%u grid=%u snapfail=%u us=%.0f |",
+    std::fprintf(stderr, "t=%.1f %s pos=(%.1f %.1f %.1f) goal=(%.1f %.1f %.1f) L=%.1f cp=%u chosen=%s q=%u fail=%u grid=%u snapfail=%u rebuilt=%u us=%.0f |",
                  rt::to_seconds(t.release), planner::to_string(out.state), m->pos_.x(), m->pos_.y(), m->pos_.z(),
                  out.goal.x(), out.goal.y(), out.goal.z(), out.tether_length, out.contacts, planner::to_string(lp.chosen),
-                 lp.rrt_queries, lp.rrt_failures, lp.rrt_grid_paths, lp.snap_failures, cycle_us);
+                 lp.rrt_queries, lp.rrt_failures, lp.rrt_grid_paths, lp.snap_failures, lp.retrace_rebuilt, cycle_us);
     for (int o = 0; o < planner::kPathOptions; ++o) {
       const planner::OptionScore& sc = lp.options[o];
       if (sc.built)
@@ -370,6 +372,17 @@ void Mission::local_task(void* self, const rt::Tick& t) {
           const planner::TetherPrediction pw = predict(model, obst, dw);
           std::fprintf(stderr, "  way home (%zu points): max %.1f end %.1f cp %u\n", wh.size(), pw.max_length, pw.end_length,
                        pw.end_contacts);
+          planner::Path dw1;
+          static std::vector<Vec3> memw1(std::size_t{1} << 20);
+          dw1.init(memw1.data(), memw1.size());
+          planner::densify(std::span<const Vec3>(wchain).subspan(1), 1.0, dw1);
+          const planner::TetherPrediction pw1 = model.predict(obst, dw1.span(), *[]() {
+            static std::vector<planner::Contact> c(64), sn(64 * 4);
+            static planner::TetherModel s;
+            s.init(c.data(), sn.data(), planner::TetherLimits{}, planner::TetherConfig{});
+            return &s;
+          }());
+          std::fprintf(stderr, "  way home at 1 m steps: max %.1f end %.1f cp %u\n", pw1.max_length, pw1.end_length, pw1.end_contacts);
         }
         int blocked_obst = 0, blocked_xi = 0, blocked_truth = 0;
         for (std::size_t i = 1; i < crumbs.size(); ++i) {

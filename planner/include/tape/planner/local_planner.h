@@ -47,9 +47,14 @@
 // (In the grid's terms: RRT segments can join cells the 6-connected centres do not. Such a goal
 // is set aside like any goal with no path, and comes back after its aside time.)
 //
+// A retrace predicted to leave the tether wound (a random bridge can cut a loop the flight went
+// round) is built again with other bridge seeds, up to kRetraceRebuilds times; the first one
+// predicted to bring the tether home takes its place (counted in retrace_rebuilt), else the first.
+//
 // Pure and deterministic: RRT randomness from rt::Rng(seed, option) streams. Memory: fixed path
 // buffers from the plan. Time: up to 4 + contacts RRT-Rope queries, 2 rope shortcuts, 2 tether
-// shortcuts and 5 tether predictions per call; each bounded by its own limits.
+// shortcuts and 5 tether predictions per call, and on the way home up to kRetraceRebuilds + 1
+// more retraces and kRetraceRebuilds more predictions; each bounded by its own limits.
 #pragma once
 
 #include <cstddef>
@@ -126,6 +131,7 @@ struct LocalPlan {
   std::uint32_t predictions_shared = 0;  // options identical to an earlier one: its score reused
   std::uint32_t predictions_pruned = 0;  // options whose f could not beat the best so far: not predicted
   std::uint32_t retrace_failures = 0;    // on the way home: the reversed flight could not be used
+  std::uint32_t retrace_rebuilt = 0;     // … predicted to stay wound, built again with other bridges
   bool beyond_tether = false;  // not ok because every option found needs more than l_max
   // Exploring: T_G's grid search found no chain of free cells to the goal (GridSearchStatus::
   // kNoPath, not its bound), so τ2 and the options that end with it were not tried (not ok).
@@ -181,6 +187,7 @@ class LocalPlanner {
   // The bridge (a path from a to b) goes round obstacles the way the chord a→b does. Uses scratch_.
   bool loop_contractible(const PlannerMap& map, std::span<const Vec3> bridge);
   static constexpr std::uint64_t kBridgeTries = 4;  // RRT-Rope seeds per retrace bridge
+  static constexpr std::uint64_t kRetraceRebuilds = 2;  // retraces built again when predicted wound
   bool build_retrace(const PlannerMap& map, const Vec3& current, const Vec3& home,
                      std::span<const Vec3> flight, std::uint64_t seed, Path& out);
 
