@@ -39,6 +39,14 @@ void fly(GlobalPlanner& gp, const PlannerMap& m, const Vec3& a, const Vec3& b) {
   for (int k = 1; k <= 40; ++k) gp.observe_drone(m, a + (b - a) * (k / 40.0));
 }
 
+// A new mission with config c, flown from home to the room's north-east corner (12, 17): where
+// the goal hysteresis tests begin.
+void start_in_room(Global& g, const Room& f, const GlobalConfig& c, const Vec3& home) {
+  g.gp.reset(home, {});
+  g.gp.set_config(c);
+  fly(g.gp, f.map, home, Vec3(12, 17, 3));
+}
+
 }  // namespace
 
 TEST(GlobalPlanner, TourFromDroneThroughViewpointsToHome) {
@@ -202,12 +210,8 @@ TEST(GlobalPlanner, GoalHysteresisKeepsTheGoalWhileTheToursAreClose) {
   GlobalConfig c_on, c_off;
   c_off.goal_hysteresis = 0.0;
   ASSERT_GT(c_on.goal_hysteresis, 0.0);
-  on.gp.reset(home, {});
-  off.gp.reset(home, {});
-  on.gp.set_config(c_on);
-  off.gp.set_config(c_off);
-  fly(on.gp, f.map, home, Vec3(12, 17, 3));
-  fly(off.gp, f.map, home, Vec3(12, 17, 3));
+  start_in_room(on, f, c_on, home);
+  start_in_room(off, f, c_off, home);
   int switches_on = 0, switches_off = 0, held = 0;
   Vec3 goal_on = Vec3::Constant(-1), goal_off = Vec3::Constant(-1);
   for (int k = 0; k <= 60; ++k) {
@@ -243,12 +247,8 @@ TEST(GlobalPlanner, GoalSwitchesBackAndForthDieOut) {
   const Vec3 home(2, 10, 3);
   GlobalConfig c_on, c_off;
   c_off.goal_hysteresis = 0.0;
-  on.gp.reset(home, {});
-  off.gp.reset(home, {});
-  on.gp.set_config(c_on);
-  off.gp.set_config(c_off);
-  fly(on.gp, f.map, home, Vec3(12, 17, 3));
-  fly(off.gp, f.map, home, Vec3(12, 17, 3));
+  start_in_room(on, f, c_on, home);
+  start_in_room(off, f, c_off, home);
   int first_on = 0, last_on = 0, first_off = 0, last_off = 0;
   Vec3 goal_on = Vec3::Constant(-1), goal_off = Vec3::Constant(-1);
   double margin = 0.0;
@@ -290,12 +290,8 @@ TEST(GlobalPlanner, TheGoalIsHeldByPlaceWhenItsClusterIsCutAfresh) {
   c_place.goal_hysteresis_share = 0.05;
   c_id.goal_hold_radius = 0.0;
   c_id.goal_hysteresis_share = 0.0;
-  place.gp.reset(home, {});
-  id.gp.reset(home, {});
-  place.gp.set_config(c_place);
-  id.gp.set_config(c_id);
-  fly(place.gp, f.map, home, Vec3(12, 17, 3));
-  fly(id.gp, f.map, home, Vec3(12, 17, 3));
+  start_in_room(place, f, c_place, home);
+  start_in_room(id, f, c_id, home);
   int moves_place = 0, moves_id = 0, held_place = 0, held_id = 0;
   Vec3 goal_place = Vec3::Constant(-100), goal_id = Vec3::Constant(-100);
   for (int k = 0; k <= 60; ++k) {
