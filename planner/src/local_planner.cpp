@@ -312,7 +312,10 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
           ++result_.retrace_rebuilt;
         }
       }
-      if (!found && !build_retrace(map, current, home, flight, seed, p)) p.clear();  // the first one again
+      if (!found && !build_retrace(map, current, home, flight, seed, p)) {  // the first one again
+        p.clear();
+        first.ok = false;  // (not expected: the same inputs built it a moment ago)
+      }
     }
   }
 

@@ -79,10 +79,10 @@ struct GlobalConfig {
   // the tour's length: tours through ~250 viewpoints differ by a few per cent from one cycle to
   // the next. Off by default: with 2 m and 3 % the goal jumped 14 times per 100 s, stope-large
   // seed 1 flew 1239 m instead of 1523, hall-cluttered seeds 1–24 527 m instead of 639 (TSP
-  // 322 instead of 342), but 4 of those 24 TAPE missions and 1 of 24 on stope-incline broke
-  // L_MAX or came home wound (0 of 72 with it off): the way home's retrace, shortened by its
-  // fan, was predicted to stay wound and then wound the tether (hall-cluttered seed 8: 130 m).
-  // Not solved (hil/README.md, stop 26).
+  // 322 instead of 342), but 5 of the 72 TAPE missions on the three small worlds (seeds 1–24)
+  // broke L_MAX or came home wound, 0 with it off. With the retrace rebuilt when predicted
+  // wound (LocalPlanner::kRetraceRebuilds) 3 still do: from far corners with the tether near
+  // L_MAX no retrace could be built for many replans. Not solved (hil/README.md, stop 26).
   double goal_hold_radius = 0.0;
   double goal_hysteresis_share = 0.0;
 
