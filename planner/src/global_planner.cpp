@@ -119,11 +119,7 @@ void GlobalPlanner::hold_goal(int n, std::span<const Cluster> clusters, const Ts
   while (g < n && node_id_[static_cast<std::size_t>(g)] != prev_goal_id_) ++g;
   if (g >= n && config_.goal_hold_radius > 0.0) {
     // Else the viewpoint nearest to where the last goal was, within goal_hold_radius: the same
-    // place. Clusters are cut afresh as the frontier changes (max_cluster_extent), and in a
-    // large open stope nearly every viewpoint moves by more than the roadmap's match distance
-    // at every scan, so by identity alone the goal was chosen anew twice a second and the drone
-    // drifted between goals 20 m apart in turns (stope-large seed 1: 254 clusters, a new goal
-    // at almost every cycle for minutes).
+    // place, under a new identity (GlobalConfig::goal_hold_radius says why).
     double best = config_.goal_hold_radius * config_.goal_hold_radius;
     for (int j = 2; j < n; ++j) {
       const Vec3& vp = clusters[static_cast<std::size_t>(node_cluster_[static_cast<std::size_t>(j)])].viewpoint;

@@ -293,12 +293,14 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
 
   // The retrace predicted to leave the tether wound (its bridges are random, and one may cut a
   // loop the flight went round): built again with other bridge seeds, up to kRetraceRebuilds
-  // times, and the first one predicted to bring the tether home takes its place. On the way
-  // home only; one more retrace and prediction per try.
+  // times, and the first one predicted to bring the tether home takes its place, else the first
+  // stays (kept meanwhile in assembled_, which the way home does not use). On the way home only;
+  // one more retrace and prediction per try.
   if (retrace) {
     OptionScore& first = result_.options[static_cast<int>(PathOption::kHGt)];
-    if (first.built && first.ok && !recovers(first, rth)) {
-      Path& p = paths_[static_cast<int>(PathOption::kHGt)];
+    Path& p = paths_[static_cast<int>(PathOption::kHGt)];
+    assembled_.clear();
+    if (first.built && first.ok && !recovers(first, rth) && append(assembled_, p.span())) {
       bool found = false;
       for (std::uint64_t t = 1; t <= kRetraceRebuilds && !found; ++t) {
         OptionScore again;
@@ -312,9 +314,9 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
           ++result_.retrace_rebuilt;
         }
       }
-      if (!found && !build_retrace(map, current, home, flight, seed, p)) {  // the first one again
+      if (!found) {
         p.clear();
-        first.ok = false;  // (not expected: the same inputs built it a moment ago)
+        append(p, assembled_.span());  // fits: it came from p
       }
     }
   }

@@ -361,28 +361,21 @@ void Mission::local_task(void* self, const rt::Tick& t) {
         const planner::CollisionSpace& obst = m->explorer_->map().obstacles();
         const planner::TetherPrediction pr = predict(model, obst, dense), pf = predict(model, obst, dense2);
         std::fprintf(stderr, "  raw chain (%zu crumbs): max %.1f end %.1f cp %u\n", crumbs.size(), pr.max_length, pr.end_length, pr.end_contacts);
-        {  // The explorer's way home (the crumbs still ahead and the vias), reversed, unshortened.
+        {  // The explorer's way home (the crumbs still ahead and the vias), reversed, unshortened,
+           // predicted in 0.1 m steps and in the planner's 1 m ones.
           const auto wh = m->explorer_->way_home();
           std::vector<Vec3> wchain{m->pos_};
           wchain.insert(wchain.end(), wh.rbegin(), wh.rend());
-          planner::Path dw;
           static std::vector<Vec3> memw(std::size_t{1} << 20);
+          planner::Path dw;
           dw.init(memw.data(), memw.size());
-          planner::densify(wchain, 0.1, dw);
-          const planner::TetherPrediction pw = predict(model, obst, dw);
-          std::fprintf(stderr, "  way home (%zu points): max %.1f end %.1f cp %u\n", wh.size(), pw.max_length, pw.end_length,
-                       pw.end_contacts);
-          planner::Path dw1;
-          static std::vector<Vec3> memw1(std::size_t{1} << 20);
-          dw1.init(memw1.data(), memw1.size());
-          planner::densify(std::span<const Vec3>(wchain).subspan(1), 1.0, dw1);
-          const planner::TetherPrediction pw1 = model.predict(obst, dw1.span(), *[]() {
-            static std::vector<planner::Contact> c(64), sn(64 * 4);
-            static planner::TetherModel s;
-            s.init(c.data(), sn.data(), planner::TetherLimits{}, planner::TetherConfig{});
-            return &s;
-          }());
-          std::fprintf(stderr, "  way home at 1 m steps: max %.1f end %.1f cp %u\n", pw1.max_length, pw1.end_length, pw1.end_contacts);
+          for (const double step : {0.1, 1.0}) {
+            dw.clear();
+            planner::densify(wchain, step, dw);
+            const planner::TetherPrediction pw = predict(model, obst, dw);
+            std::fprintf(stderr, "  way home (%zu points) at %.1f m steps: max %.1f end %.1f cp %u\n", wh.size(), step,
+                         pw.max_length, pw.end_length, pw.end_contacts);
+          }
         }
         int blocked_obst = 0, blocked_xi = 0, blocked_truth = 0;
         for (std::size_t i = 1; i < crumbs.size(); ++i) {
