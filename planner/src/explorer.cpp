@@ -224,22 +224,29 @@ bool Explorer::path_ahead_free(const Vec3& pos) const {
   // The stretch the drone flies next, up to `lookahead` metres.
   double left = config_.lookahead;
   Vec3 a = pos;
+  std::size_t t = 0;  // the next tight chord
   for (std::size_t i = path_next_; i < path_.size() && left > 0.0; ++i) {
-    if (!map_.xi().segment_free(a, path_[i])) return false;
+    while (t < tight_.size() && tight_[t] + 1 < i) ++t;
+    const bool tight = t < tight_.size() && tight_[t] + 1 == i;  // path_[i - 1] → path_[i]
+    if (!(tight ? map_.obstacles() : map_.xi()).segment_free(a, path_[i])) return false;
     left -= (path_[i] - a).norm();
     a = path_[i];
   }
   return true;
 }
 
-void Explorer::adopt(std::span<const Vec3> p) {
+void Explorer::adopt(std::span<const Vec3> p, std::span<const std::uint32_t> tight) {
   path_.assign(p);
+  tight_.clear();
+  for (std::uint32_t k : tight) tight_.push_back(k);  // fits: the same capacity
+  if (!tight_.empty()) ++diag_.tight_retraces;
   path_next_ = path_.size() > 1 ? 1 : 0;  // p[0] is the drone's own position
 }
 
 void Explorer::retrace_home(const Vec3& pos) {
   ++diag_.retrace_fallbacks;
   path_.clear();
+  tight_.clear();
   path_.push_back(pos);
   Vec3 crumbs[kMaxSetpoints];
   const std::size_t n = global_.roadmap().path_to_home(crumbs, kMaxSetpoints);
@@ -358,7 +365,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
     if (keep) {
       ++diag_.plans_kept;
     } else if (lp.ok) {
-      adopt(local_.path());
+      adopt(local_.path(), local_.tight_chords());
       out_.chosen = lp.chosen;
       ++diag_.option_chosen[static_cast<int>(lp.chosen)];
     } else {

@@ -152,6 +152,8 @@ bool LocalPlanner::loop_contractible(const PlannerMap& map, std::span<const Vec3
 bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, const Vec3& home,
                                  std::span<const Vec3> flight, std::uint64_t seed, Path& out) {
   retrace_.clear();
+  tight_in_.clear();
+  tight_.clear();
   retrace_.push_back(current);
   // Back along the breadcrumbs (the last one is at most a breadcrumb spacing of flight away).
   for (std::size_t i = flight.size(); i-- > 0;) {
@@ -165,8 +167,14 @@ bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, con
         bridged = rope_query(map, retrace_.back(), q, seed,
                              (static_cast<std::uint64_t>(PathOption::kCPGt) << 32) + 0x100000 + 4 * i + t, piece_) &&
                   loop_contractible(map, piece_.span());
-      if (!bridged || !append(retrace_, piece_.span())) return false;
-      continue;
+      if (bridged) {
+        if (!append(retrace_, piece_.span())) return false;
+        continue;
+      }
+      // No bridge goes round as the chord does: the chord itself, if only the margin is lost.
+      if (!map.obstacles().segment_free(retrace_.back(), q) ||
+          !tight_in_.push_back(static_cast<std::uint32_t>(retrace_.size() - 1)))
+        return false;
     }
     if (!retrace_.push_back(q)) return false;
   }
@@ -177,13 +185,23 @@ bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, con
   // flight went round (stope-incline seed 2: the raw chain brought the tether home, its tether
   // shortcut predicted 49 m left). From an anchor, a vertex is skipped while the triangle from
   // the anchor over the next edge is in Ξ^E: the chord then sweeps the skipped stretch, so the
-  // result goes round everything the flight went round. One triangle check per vertex.
+  // result goes round everything the flight went round. One triangle check per vertex. Both
+  // ends of a tight chord stay (its triangles are not in Ξ^E; kept without asking).
   const auto r = retrace_.span();
   out.clear();
   if (!out.push_back(r[0])) return false;
   Vec3 anchor = r[0];
+  if (!tight_in_.empty() && tight_in_[0] == 0) tight_.push_back(0);  // from the drone itself
+  std::size_t t = 0;  // the next tight chord of r
   for (std::size_t j = 1; j + 1 < r.size(); ++j) {
-    if ((r[j + 1] - anchor).norm() <= kFanReach && map.xi().triangle_free(anchor, r[j], r[j + 1])) continue;
+    while (t < tight_in_.size() && tight_in_[t] < j - 1) ++t;
+    const bool tight_end = t < tight_in_.size() && tight_in_[t] == j - 1;
+    const bool tight_start = (t < tight_in_.size() && tight_in_[t] == j) ||
+                             (t + 1 < tight_in_.size() && tight_in_[t + 1] == j);
+    if (!tight_end && !tight_start && (r[j + 1] - anchor).norm() <= kFanReach &&
+        map.xi().triangle_free(anchor, r[j], r[j + 1]))
+      continue;
+    if (tight_start && !tight_.push_back(static_cast<std::uint32_t>(out.size()))) return false;
     if (!out.push_back(r[j])) return false;
     anchor = r[j];
   }
@@ -195,6 +213,7 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
                                     std::span<const Vec3> flight) {
   result_ = LocalPlan{};
   for (Path& p : paths_) p.clear();
+  tight_.clear();
   const Vec3& home = tether.home();
   const auto contacts = tether.contacts();  // CP_1 = home … CP_n
   const auto stream = [](PathOption o) { return static_cast<std::uint64_t>(o) << 32; };
@@ -268,6 +287,7 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
       // retrace, the tether's own way home (see the file comment).
       if (retrace && !build_retrace(map, current, home, flight, seed, paths_[static_cast<int>(PathOption::kHGt)])) {
         paths_[static_cast<int>(PathOption::kHGt)].clear();
+        tight_.clear();
         ++result_.retrace_failures;
       }
     }
@@ -301,6 +321,7 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
     Path& p = paths_[static_cast<int>(PathOption::kHGt)];
     assembled_.clear();
     if (first.built && first.ok && !recovers(first, rth) && append(assembled_, p.span())) {
+      tight_first_ = tight_;
       bool found = false;
       for (std::uint64_t t = 1; t <= kRetraceRebuilds && !found; ++t) {
         OptionScore again;
@@ -317,8 +338,10 @@ const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& te
       if (!found) {
         p.clear();
         append(p, assembled_.span());  // fits: it came from p
+        tight_ = tight_first_;
       }
     }
+    result_.retrace_tight = static_cast<std::uint32_t>(tight_.size());
   }
 
   // Line 16: the option with the least f (ties: the earlier option, T_G first). On the way home

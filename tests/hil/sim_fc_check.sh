@@ -44,7 +44,7 @@ grep -q '"name":"local","thread":"planner"' "$work/fc-histograms.json" || fail "
 $emu "$tape" sim --world "$world" --seed "$seed" --no-progress --json "$work/inproc.json" > "$work/sim.log" 2>&1 \
   || { cat "$work/sim.log" >&2; fail "tape sim (in process) failed"; }
 "$cmake" -DA="$work/inproc.json" -DB="$work/fc.json" \
-  "-DKEYS=completed;returned_home;timed_out;end_state;return_reason;distance_m;max_tether_m;final_tether_m;model_max_tether_m;model_final_tether_m;explored_fraction;mission_time_s;contact_points_max;options_chosen;replans;plan_failures;retrace_fallbacks;goals_set_aside;goals_not_cleared;goals_beyond_tether;goals_unreachable;way_home_overflows;sorties;predictions;scans;heap_allocations_after_init" \
+  "-DKEYS=completed;returned_home;timed_out;end_state;return_reason;distance_m;max_tether_m;final_tether_m;model_max_tether_m;model_final_tether_m;explored_fraction;mission_time_s;contact_points_max;options_chosen;replans;plan_failures;retrace_fallbacks;goals_set_aside;goals_not_cleared;goals_beyond_tether;goals_unreachable;way_home_overflows;tight_retraces;sorties;predictions;scans;heap_allocations_after_init" \
   -P "$here/json_fields_equal.cmake" || fail "the missions differ"
 
 # Resident memory: the start line and the stop line (kB); a few pages of slack for the kernel's own.

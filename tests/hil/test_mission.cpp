@@ -212,3 +212,22 @@ TEST(Mission, AWoundRetraceIsBuiltAgain) {
   EXPECT_LE(r.final_tether_m, 0.5);
   EXPECT_LE(r.max_tether_m, r.l_max_m);
 }
+
+// A gap the flight went through that the map later found narrower than Ξ^E's margin is retraced
+// through as a tight chord (planner::LocalPlanner::kMaxTightChords). With goals held by place,
+// seed 22 of the hall reached a far corner with the tether near L_MAX; no retrace could be built
+// for replan after replan, and the options flown instead wound the tether past L_MAX.
+TEST(Mission, ATightGapIsRetracedThrough) {
+  MissionConfig c;
+  c.world = "hall-cluttered";
+  c.seed = 22;
+  c.goal_hold_radius = 2.0;
+  c.goal_hysteresis_share = 0.03;
+  auto m = make(c);
+  ASSERT_TRUE(m);
+  const auto& r = m->run();
+  EXPECT_TRUE(r.returned_home) << r.end_state;
+  EXPECT_LE(r.final_tether_m, 0.5);
+  EXPECT_LE(r.max_tether_m, r.l_max_m);
+  EXPECT_GE(r.diagnostics.tight_retraces, 1u) << "the tight chords were flown";
+}

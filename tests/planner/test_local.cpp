@@ -223,3 +223,47 @@ TEST(LocalPlanner, AGoalCutOffFromTheDroneIsNotTriedFromHome) {
   EXPECT_FALSE(yes.goal_unreachable);
   EXPECT_LT(yes.from_home_length, 1e299);
 }
+
+// The flight went round the pillar through a gap between it and a rock wall that the map later
+// found only 0.5 m wide: free in the obstacle view, but no Ξ^E voxel in it (robot radius 0.5 m).
+// Every Ξ^E bridge for the gap's chord goes round the pillar or the wall the other way, so none
+// is kept, and before tight chords no retrace could be built: on the way home the options left
+// wound the tether (hall-cluttered seed 12 with goals held by place: 58 m of 53). The chord is
+// kept as flown, named in tight_chords(), and the retrace brings the tether home.
+TEST(LocalPlanner, AGapThatNarrowedIsRetracedThroughAsATightChord) {
+  Hall h;
+  h.fill(Vec3(8, 3.5, 0), Vec3(12, 4.4, 4), Occupancy::kOccupied);  // the wall: y ≤ 4.5, the pillar y ≥ 5
+  Planner p;
+  const Vec3 home(2, 6, 2), in(7.5, 4.7, 2), out(12.5, 4.7, 2);
+  ASSERT_TRUE(h.map.obstacles().segment_free(in, out));
+  ASSERT_FALSE(h.map.xi().segment_free(in, out));
+  ASSERT_TRUE(h.map.xi().point_free(in) && h.map.xi().point_free(out));
+  const Vec3 flight[] = {home, in, out, Vec3(13, 9, 2), Vec3(10, 9, 2), Vec3(4, 8, 2)};
+  p.tether.reset(home);
+  wind(p.tether, h.map, flight);
+  const Vec3 at = flight[std::size(flight) - 1];
+  ASSERT_GT(p.tether.length(), 15.0);
+  ASSERT_GE(p.tether.contact_count(), 3u) << "wound round the pillar";
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const LocalPlan& lp = p.local.plan(h.map, p.tether, at, home, true, seed, flight);
+    const OptionScore& r = lp.options[static_cast<int>(PathOption::kHGt)];
+    ASSERT_TRUE(r.ok) << seed;
+    EXPECT_EQ(lp.retrace_failures, 0u) << seed;
+    EXPECT_EQ(lp.retrace_tight, 1u) << seed;
+    EXPECT_LE(r.end_length, 2.0) << seed;
+    ASSERT_TRUE(lp.ok) << seed;
+    EXPECT_LE(lp.options[static_cast<int>(lp.chosen)].end_length, 2.0) << seed;
+    const auto path = p.local.option_path(PathOption::kHGt);
+    if (lp.chosen != PathOption::kHGt) {
+      EXPECT_TRUE(p.local.tight_chords().empty()) << "named only for the retrace";
+      continue;
+    }
+    ASSERT_EQ(p.local.tight_chords().size(), 1u) << seed;
+    const std::uint32_t k = p.local.tight_chords()[0];
+    ASSERT_LT(k + 1, path.size());
+    EXPECT_EQ(path[k], out) << seed;
+    EXPECT_EQ(path[k + 1], in) << seed;
+    for (std::size_t j = 0; j + 1 < path.size(); ++j)  // every other edge is in Ξ^E
+      if (j != k) EXPECT_TRUE(h.map.xi().segment_free(path[j], path[j + 1])) << seed << " " << j;
+  }
+}

@@ -385,6 +385,7 @@ void FlightCore::fill_output(link::Output& o, Step cycle, std::uint32_t step_seq
   w.map_changes = d.map_changes;
   w.setpoints_truncated = d.setpoints_truncated;
   w.goals_unreachable = d.goals_unreachable;
+  w.tight_retraces = d.tight_retraces;
   w.predictions = d.predictions;
   w.predictions_shared = d.predictions_shared;
   w.predictions_pruned = d.predictions_pruned;

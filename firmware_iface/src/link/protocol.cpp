@@ -352,6 +352,7 @@ std::size_t encode(const Output& m, std::uint32_t seq, std::uint8_t* buf, std::s
   w.u64(d.predictions);
   w.u64(d.predictions_shared);
   w.u64(d.predictions_pruned);
+  w.u64(d.tight_retraces);
   w.u32(d.contacts_max);
   w.u16(m.setpoint_count);
   w.u16(0);
@@ -401,6 +402,7 @@ DecodeError decode(const std::uint8_t* p, std::size_t n, Output* m) {
   d.predictions = r.u64();
   d.predictions_shared = r.u64();
   d.predictions_pruned = r.u64();
+  d.tight_retraces = r.u64();
   d.contacts_max = r.u32();
   m->setpoint_count = r.u16();
   r.reserved(2);

@@ -259,6 +259,7 @@ class FcEndpoint final : public PlannerEndpoint {
     diag_.map_changes = d.map_changes;
     diag_.setpoints_truncated = d.setpoints_truncated;
     diag_.goals_unreachable = d.goals_unreachable;
+    diag_.tight_retraces = d.tight_retraces;
     diag_.predictions = d.predictions;
     diag_.predictions_shared = d.predictions_shared;
     diag_.predictions_pruned = d.predictions_pruned;

@@ -311,10 +311,10 @@ void Mission::local_task(void* self, const rt::Tick& t) {
   const planner::PlannerOutput& out = m->planner_->output();
   if (out.replanned && std::getenv("TAPE_DEBUG_LOCAL")) {
     const planner::LocalPlan& lp = m->explorer_->local().result();
-    std::fprintf(stderr, "t=%.1f %s pos=(%.1f %.1f %.1f) goal=(%.1f %.1f %.1f) L=%.1f cp=%u chosen=%s q=%u fail=%u grid=%u snapfail=%u rebuilt=%u us=%.0f |",
+    std::fprintf(stderr, "t=%.1f %s pos=(%.1f %.1f %.1f) goal=(%.1f %.1f %.1f) L=%.1f cp=%u chosen=%s q=%u fail=%u grid=%u snapfail=%u rebuilt=%u tight=%u us=%.0f |",
                  rt::to_seconds(t.release), planner::to_string(out.state), m->pos_.x(), m->pos_.y(), m->pos_.z(),
                  out.goal.x(), out.goal.y(), out.goal.z(), out.tether_length, out.contacts, planner::to_string(lp.chosen),
-                 lp.rrt_queries, lp.rrt_failures, lp.rrt_grid_paths, lp.snap_failures, lp.retrace_rebuilt, cycle_us);
+                 lp.rrt_queries, lp.rrt_failures, lp.rrt_grid_paths, lp.snap_failures, lp.retrace_rebuilt, lp.retrace_tight, cycle_us);
     for (int o = 0; o < planner::kPathOptions; ++o) {
       const planner::OptionScore& sc = lp.options[o];
       if (sc.built)

@@ -72,6 +72,7 @@ nlohmann::json to_json(const MissionResult& r) {
   j["goals_beyond_tether"] = d.goals_beyond_tether;
   j["goals_unreachable"] = d.goals_unreachable;
   j["way_home_overflows"] = d.way_home_overflows;
+  j["tight_retraces"] = d.tight_retraces;
   j["sorties"] = d.sorties;
   j["predictions"] = {{"run", d.predictions}, {"shared", d.predictions_shared}, {"pruned", d.predictions_pruned}};
   if (r.can)

@@ -120,6 +120,9 @@ struct ExplorerDiagnostics {
   std::uint64_t goals_beyond_tether = 0; // … of goals_set_aside: every path there needs more than l_max
   std::uint64_t goals_unreachable = 0;   // … of goals_set_aside: no chain of free cells there (LocalPlan)
   std::uint64_t way_home_overflows = 0;  // the way home's vias full: its progress given up (kMaxVias)
+  // Retraces adopted with tight chords (LocalPlanner: free only in the obstacle view; the drone
+  // flies them closer to rock than the robot radius)
+  std::uint64_t tight_retraces = 0;
   std::uint64_t sorties = 1;             // flights out from home (ExplorerConfig::max_sorties)
   std::uint64_t option_chosen[kPathOptions] = {};
   // The local planner's tether predictions (LocalPlan): run, reused from an identical option, and
@@ -173,7 +176,7 @@ class Explorer {
 
  private:
   bool path_ahead_free(const Vec3& pos) const;
-  void adopt(std::span<const Vec3> p);
+  void adopt(std::span<const Vec3> p, std::span<const std::uint32_t> tight = {});
   void retrace_home(const Vec3& pos);
   void emit_setpoints(const Vec3& pos);
   void follow_way_home(const Vec3& prev, const Vec3& pos);
@@ -203,6 +206,9 @@ class Explorer {
   rt::BoundedVector<VoxelChange> batch_;
   rt::BoundedVector<Vec3> path_;
   std::size_t path_next_ = 0;
+  // path_'s tight chords (LocalPlanner::tight_chords()): k where path_[k] → path_[k + 1] is checked
+  // in the obstacle view, not Ξ^E, while it is flown.
+  rt::FixedVector<std::uint32_t, LocalPlanner::kMaxTightChords> tight_;
   Vec3 home_ = Vec3::Zero();
   MissionState state_ = MissionState::kExplore;
   MissionState before_hold_ = MissionState::kExplore;

@@ -23,8 +23,15 @@
 // round. (The tether shortcut, a string pulled in Ξ^E, is tauter but was measured to cut across:
 // stope-incline seed 2, 49 m left at home against 0 m for the chain it shortened.) A breadcrumb
 // chord no longer in Ξ^E is bridged by RRT-Rope, a bridge kept only if it goes round the way the
-// chord does (loop_contractible, up to kBridgeTries seeds); if none does, the option is not built
-// (counted in retrace_failures). T^t_CPG through the contacts competes only while the retrace is
+// chord does (loop_contractible, up to kBridgeTries seeds). If none does and the chord is still
+// free in the obstacle view (no occupied or unknown voxel on it, only the robot-radius margin
+// lost), the chord is kept as it is: a tight chord, at most kMaxTightChords per retrace (counted
+// in retrace_tight; the Explorer checks it in the obstacle view while it flies it). Else the
+// option is not built (counted in retrace_failures). Why: the flight went through a gap that
+// the map later found narrower than Ξ^E's margin; every Ξ^E bridge goes round the rock on the
+// other side and no retrace could be built for a hundred replans, so T_G and T^t_CPG were flown
+// and wound the tether past L_MAX (hall-cluttered seed 12 with goals held by place: 58 m of 53).
+// T^t_CPG through the contacts competes only while the retrace is
 // not predicted to bring the tether home: among shelves and pipes the tether slides off ends the
 // flight went round, so the flight reversed can wind it the other way (hall-cluttered seeds 1
 // and 6 came home with 71 m), while taking the two in turns sends the drone to and fro. When no
@@ -65,6 +72,7 @@
 #include "tape/planner/path.h"
 #include "tape/planner/rrt.h"
 #include "tape/planner/tether.h"
+#include "tape/rt/fixed_vector.h"
 #include "tape/rt/memory_plan.h"
 
 namespace tape::planner {
@@ -132,6 +140,7 @@ struct LocalPlan {
   std::uint32_t predictions_pruned = 0;  // options whose f could not beat the best so far: not predicted
   std::uint32_t retrace_failures = 0;    // on the way home: the reversed flight could not be used
   std::uint32_t retrace_rebuilt = 0;     // … predicted to stay wound, built again with other bridges
+  std::uint32_t retrace_tight = 0;       // tight chords in the retrace (free only in the obstacle view)
   bool beyond_tether = false;  // not ok because every option found needs more than l_max
   // Exploring: T_G's grid search found no chain of free cells to the goal (GridSearchStatus::
   // kNoPath, not its bound), so τ2 and the options that end with it were not tried (not ok).
@@ -145,6 +154,7 @@ struct LocalPlan {
 class LocalPlanner {
  public:
   static constexpr double kFanReach = 20.0;  // metres: longest chord of the retrace's fan
+  static constexpr std::size_t kMaxTightChords = 32;  // per retrace; one more: the retrace fails
 
   static void plan(rt::MemoryPlan& plan, const LocalLimits& l);
   bool init(rt::Carver& carver, const LocalLimits& l);
@@ -172,6 +182,11 @@ class LocalPlanner {
 
   std::span<const Vec3> path() const { return paths_[static_cast<int>(result_.chosen)].span(); }
   std::span<const Vec3> option_path(PathOption o) const { return paths_[static_cast<int>(o)].span(); }
+  // The chosen path's tight chords: k where path()[k] → path()[k + 1] is free in the obstacle view
+  // but not in Ξ^E (ascending; empty unless the retrace is chosen).
+  std::span<const std::uint32_t> tight_chords() const {
+    return result_.ok && result_.chosen == PathOption::kHGt ? tight_.span() : std::span<const std::uint32_t>{};
+  }
   const LocalPlan& result() const { return result_; }
 
  private:
@@ -188,8 +203,11 @@ class LocalPlanner {
   bool loop_contractible(const PlannerMap& map, std::span<const Vec3> bridge);
   static constexpr std::uint64_t kBridgeTries = 4;  // RRT-Rope seeds per retrace bridge
   static constexpr std::uint64_t kRetraceRebuilds = 2;  // retraces built again when predicted wound
+  // Builds the retrace into out and its tight chords into tight_.
   bool build_retrace(const PlannerMap& map, const Vec3& current, const Vec3& home,
                      std::span<const Vec3> flight, std::uint64_t seed, Path& out);
+  using TightChords = rt::FixedVector<std::uint32_t, kMaxTightChords>;
+  TightChords tight_, tight_first_, tight_in_;  // out's, the first retrace's (rebuilds), retrace_'s
 
   LocalLimits limits_{};
   LocalConfig config_{};

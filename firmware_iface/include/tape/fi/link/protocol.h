@@ -22,7 +22,7 @@
 namespace tape::fi::link {
 
 inline constexpr std::uint32_t kMagic = 0x45504154u;  // the bytes 'T' 'A' 'P' 'E' on the wire
-inline constexpr std::uint8_t kVersion = 3;           // 2: Output carries the sortie count; 3: unreachable goals, prediction counts
+inline constexpr std::uint8_t kVersion = 4;           // 2: Output carries the sortie count; 3: unreachable goals, prediction counts; 4: tight retraces
 inline constexpr std::size_t kHeaderSize = 16;
 inline constexpr std::size_t kMaxDatagram = 65000;    // fits UDP (65507) and Unix datagrams
 inline constexpr std::size_t kMaxChangesPerBatch = 4096;
@@ -135,6 +135,7 @@ struct Diagnostics {  // planner::ExplorerDiagnostics on the wire
   std::uint64_t option_chosen[5] = {};
   std::uint64_t map_changes = 0, setpoints_truncated = 0;
   std::uint64_t goals_unreachable = 0, predictions = 0, predictions_shared = 0, predictions_pruned = 0;
+  std::uint64_t tight_retraces = 0;
   std::uint32_t contacts_max = 1;
 };
 
@@ -223,7 +224,7 @@ inline constexpr std::size_t kHelloPayload = 144;
 inline constexpr std::size_t kHelloAckPayload = 8 + kReasonLen + kSoftwareLen;
 inline constexpr std::size_t kPosePayload = 48;
 inline constexpr std::size_t kMapChangesFixed = 16;
-inline constexpr std::size_t kOutputFixed = 288;
+inline constexpr std::size_t kOutputFixed = 296;
 inline constexpr std::size_t kHistRequestPayload = 8;
 inline constexpr std::size_t kHistFixed = 12;
 inline constexpr std::size_t kByePayload = 8;
