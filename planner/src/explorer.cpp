@@ -100,6 +100,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   lc.options = traits(config.kind).options;
   lc.l_max = config.l_max;
   lc.retrace_home = config.retrace_home;
+  lc.tight_chords = config.tight_chords;
   local_.set_config(lc);
   tether_.reset(home);
   rth_tracking_ = rth_given_up_ = false;

@@ -172,7 +172,7 @@ bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, con
         continue;
       }
       // No bridge goes round as the chord does: the chord itself, if only the margin is lost.
-      if (!map.obstacles().segment_free(retrace_.back(), q) ||
+      if (!config_.tight_chords || !map.obstacles().segment_free(retrace_.back(), q) ||
           !tight_in_.push_back(static_cast<std::uint32_t>(retrace_.size() - 1)))
         return false;
     }

@@ -214,15 +214,17 @@ TEST(Mission, AWoundRetraceIsBuiltAgain) {
 }
 
 // A gap the flight went through that the map later found narrower than Ξ^E's margin is retraced
-// through as a tight chord (planner::LocalPlanner::kMaxTightChords). With goals held by place,
-// seed 22 of the hall reached a far corner with the tether near L_MAX; no retrace could be built
-// for replan after replan, and the options flown instead wound the tether past L_MAX.
+// through as a tight chord (planner::LocalConfig::tight_chords, off by default). With goals held
+// by place, seed 22 of the hall reached a far corner with the tether near L_MAX; without tight
+// chords no retrace could be built for replan after replan, and the options flown instead wound
+// the tether past L_MAX (home with 60.2 m, 61.4 m of 51.8 at most).
 TEST(Mission, ATightGapIsRetracedThrough) {
   MissionConfig c;
   c.world = "hall-cluttered";
   c.seed = 22;
   c.goal_hold_radius = 2.0;
   c.goal_hysteresis_share = 0.03;
+  c.tight_chords = true;
   auto m = make(c);
   ASSERT_TRUE(m);
   const auto& r = m->run();

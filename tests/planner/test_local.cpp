@@ -227,9 +227,10 @@ TEST(LocalPlanner, AGoalCutOffFromTheDroneIsNotTriedFromHome) {
 // The flight went round the pillar through a gap between it and a rock wall that the map later
 // found only 0.5 m wide: free in the obstacle view, but no Ξ^E voxel in it (robot radius 0.5 m).
 // Every Ξ^E bridge for the gap's chord goes round the pillar or the wall the other way, so none
-// is kept, and before tight chords no retrace could be built: on the way home the options left
-// wound the tether (hall-cluttered seed 12 with goals held by place: 58 m of 53). The chord is
-// kept as flown, named in tight_chords(), and the retrace brings the tether home.
+// is kept, and without tight chords no retrace can be built: on the way home the options left
+// wound the tether (hall-cluttered seed 12 with goals held by place: 58 m of 53). With
+// LocalConfig::tight_chords the chord is kept as flown, named in tight_chords(), and the retrace
+// brings the tether home.
 TEST(LocalPlanner, AGapThatNarrowedIsRetracedThroughAsATightChord) {
   Hall h;
   h.fill(Vec3(8, 3.5, 0), Vec3(12, 4.4, 4), Occupancy::kOccupied);  // the wall: y ≤ 4.5, the pillar y ≥ 5
@@ -244,6 +245,13 @@ TEST(LocalPlanner, AGapThatNarrowedIsRetracedThroughAsATightChord) {
   const Vec3 at = flight[std::size(flight) - 1];
   ASSERT_GT(p.tether.length(), 15.0);
   ASSERT_GE(p.tether.contact_count(), 3u) << "wound round the pillar";
+  ASSERT_FALSE(p.local.config().tight_chords) << "off by default";
+  const LocalPlan& off = p.local.plan(h.map, p.tether, at, home, true, 1, flight);
+  EXPECT_FALSE(off.options[static_cast<int>(PathOption::kHGt)].ok) << "no bridge: no retrace";
+  EXPECT_EQ(off.retrace_failures, 1u);
+  LocalConfig c = p.local.config();
+  c.tight_chords = true;
+  p.local.set_config(c);
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const LocalPlan& lp = p.local.plan(h.map, p.tether, at, home, true, seed, flight);
     const OptionScore& r = lp.options[static_cast<int>(PathOption::kHGt)];
@@ -263,7 +271,9 @@ TEST(LocalPlanner, AGapThatNarrowedIsRetracedThroughAsATightChord) {
     ASSERT_LT(k + 1, path.size());
     EXPECT_EQ(path[k], out) << seed;
     EXPECT_EQ(path[k + 1], in) << seed;
-    for (std::size_t j = 0; j + 1 < path.size(); ++j)  // every other edge is in Ξ^E
-      if (j != k) EXPECT_TRUE(h.map.xi().segment_free(path[j], path[j + 1])) << seed << " " << j;
+    for (std::size_t j = 0; j + 1 < path.size(); ++j) {  // every other edge is in Ξ^E
+      if (j == k) continue;
+      EXPECT_TRUE(h.map.xi().segment_free(path[j], path[j + 1])) << seed << " " << j;
+    }
   }
 }

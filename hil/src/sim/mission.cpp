@@ -127,6 +127,7 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   ec.goal_hysteresis_share = c.goal_hysteresis_share;
   if (const char* v = std::getenv("TAPE_DEBUG_HOLD_RADIUS")) ec.goal_hold_radius = std::atof(v);  // experiments
   if (const char* v = std::getenv("TAPE_DEBUG_HOLD_SHARE")) ec.goal_hysteresis_share = std::atof(v);  // experiments
+  ec.tight_chords = c.tight_chords || std::getenv("TAPE_DEBUG_TIGHT_CHORDS");  // experiments
   m->lidar_rng_.reseed(c.seed, 0x4C69444152ull);  // "LiDAR": its own stream, independent of the planner's
   m->explorer_->start(w.home(), ec);
   if (!(m->planner_ = make_endpoint(c, lim, ec, w.home(), *m->explorer_, error))) return nullptr;

@@ -60,6 +60,9 @@ struct MissionConfig {
   // planner::GlobalConfig's goal held by place and by a share of the tour (off: see there). For
   // tests and experiments (TAPE_DEBUG_HOLD_RADIUS, TAPE_DEBUG_HOLD_SHARE); no command-line option.
   double goal_hold_radius = 0.0, goal_hysteresis_share = 0.0;
+  // planner::LocalConfig::tight_chords (off: see there). Tests and experiments
+  // (TAPE_DEBUG_TIGHT_CHORDS); no command-line option.
+  bool tight_chords = false;
   bool can = false;
   std::string can_faults;      // CanRig fault string ("loss=0.3,…"), implies can
   // tape-fc (sim/planner_endpoint.h): the planner runs there, over the vehicle link, lock-step.

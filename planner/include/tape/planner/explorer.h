@@ -90,6 +90,7 @@ struct ExplorerConfig {
   double goal_hold_radius = 0.0;       // GlobalConfig::goal_hold_radius (off: see there)
   double goal_hysteresis_share = 0.0;  // GlobalConfig::goal_hysteresis_share (off: see there)
   bool retrace_home = true;          // LocalConfig::retrace_home
+  bool tight_chords = false;         // LocalConfig::tight_chords (off: see there)
   // A mission that comes home with nothing left to explore, while goals were set aside this
   // sortie because every path there needed more than l_max (the tether was wound round the
   // clutter) though a path from home needs less (LocalPlan::from_home_length), goes out again

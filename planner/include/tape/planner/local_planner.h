@@ -23,8 +23,8 @@
 // round. (The tether shortcut, a string pulled in Ξ^E, is tauter but was measured to cut across:
 // stope-incline seed 2, 49 m left at home against 0 m for the chain it shortened.) A breadcrumb
 // chord no longer in Ξ^E is bridged by RRT-Rope, a bridge kept only if it goes round the way the
-// chord does (loop_contractible, up to kBridgeTries seeds). If none does and the chord is still
-// free in the obstacle view (no occupied or unknown voxel on it, only the robot-radius margin
+// chord does (loop_contractible, up to kBridgeTries seeds). If none does, LocalConfig::tight_chords
+// is on and the chord is still free in the obstacle view (no occupied or unknown voxel on it, only the robot-radius margin
 // lost), the chord is kept as it is: a tight chord, at most kMaxTightChords per retrace (counted
 // in retrace_tight; the Explorer checks it in the obstacle view while it flies it). Else the
 // option is not built (counted in retrace_failures). Why: the flight went through a gap that
@@ -92,6 +92,11 @@ struct LocalConfig {
   double k1 = 1.0, k2 = 7.0, k3 = 1.0, k4 = 10.0;  // the paper's comparison setting
   bool options = true;       // false: T_G only (the baselines without the local planner)
   bool retrace_home = true;  // on the way home T^t_HG is the flight reversed (false: not built)
+  // A retrace chord no bridge goes round as may be kept as a tight chord (the file comment). Off
+  // by default: on seeds 1–24 of the three small worlds it changed 6 of 72 flights and one of
+  // them then came home wound (hall-cluttered seed 16: the model let go of a rack the true tether
+  // stayed over), 1 of 72 against 0; with goals held by place it is what brings them home.
+  bool tight_chords = false;
   double snap_radius = 2.0;  // metres: a contact point's stand-in in Ξ^E must be this close
   // On the way home an option predicted to end with more tether out than this (metres: it comes
   // home wrapped round something) ranks after every option that brings the tether home, whatever
