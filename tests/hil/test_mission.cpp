@@ -22,6 +22,16 @@ MissionConfig short_mission(std::uint64_t seed) {
   return c;
 }
 
+// A whole hall-cluttered mission with goals held by place (planner::GlobalConfig::goal_hold_radius).
+MissionConfig hall_held_by_place(std::uint64_t seed) {
+  MissionConfig c;
+  c.world = "hall-cluttered";
+  c.seed = seed;
+  c.goal_hold_radius = 2.0;
+  c.goal_hysteresis_share = 0.03;
+  return c;
+}
+
 std::unique_ptr<Mission> make(const MissionConfig& c) {
   std::string err;
   auto m = Mission::create(c, &err);
@@ -200,12 +210,7 @@ TEST(Mission, WithNoOptionPredictedHomeTheRetraceIsFlown) {
 // went home from 47 m with 7 contacts, one of its retraces (a bridge cutting a loop) was
 // predicted to end with 90 m, was flown, and the drone came home with 130 m out.
 TEST(Mission, AWoundRetraceIsBuiltAgain) {
-  MissionConfig c;
-  c.world = "hall-cluttered";
-  c.seed = 8;
-  c.goal_hold_radius = 2.0;
-  c.goal_hysteresis_share = 0.03;
-  auto m = make(c);
+  auto m = make(hall_held_by_place(8));
   ASSERT_TRUE(m);
   const auto& r = m->run();
   EXPECT_TRUE(r.returned_home) << r.end_state;
@@ -219,11 +224,7 @@ TEST(Mission, AWoundRetraceIsBuiltAgain) {
 // chords no retrace could be built for replan after replan, and the options flown instead wound
 // the tether past L_MAX (home with 60.2 m, 61.4 m of 51.8 at most).
 TEST(Mission, ATightGapIsRetracedThrough) {
-  MissionConfig c;
-  c.world = "hall-cluttered";
-  c.seed = 22;
-  c.goal_hold_radius = 2.0;
-  c.goal_hysteresis_share = 0.03;
+  MissionConfig c = hall_held_by_place(22);
   c.tight_chords = true;
   auto m = make(c);
   ASSERT_TRUE(m);
