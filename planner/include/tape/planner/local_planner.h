@@ -23,11 +23,11 @@
 // round. (The tether shortcut, a string pulled in Ξ^E, is tauter but was measured to cut across:
 // stope-incline seed 2, 49 m left at home against 0 m for the chain it shortened.) A breadcrumb
 // chord no longer in Ξ^E is bridged by RRT-Rope, a bridge kept only if it goes round the way the
-// chord does (loop_contractible, up to kBridgeTries seeds). If none does, LocalConfig::tight_chords
-// is on and the chord is still free in the obstacle view (no occupied or unknown voxel on it, only the robot-radius margin
-// lost), the chord is kept as it is: a tight chord, at most kMaxTightChords per retrace (counted
-// in retrace_tight; the Explorer checks it in the obstacle view while it flies it). Else the
-// option is not built (counted in retrace_failures). Why: the flight went through a gap that
+// chord does (loop_contractible, up to kBridgeTries seeds). If none does, LocalConfig::
+// tight_chords is on and the chord is still free in the obstacle view (no occupied or unknown
+// voxel on it: only the robot-radius margin is lost), the chord is kept as it is: a tight chord,
+// at most kMaxTightChords per retrace (counted in retrace_tight; the Explorer checks it in the
+// obstacle view while it flies it). Else the option is not built (counted in retrace_failures). Why: the flight went through a gap that
 // the map later found narrower than Ξ^E's margin; every Ξ^E bridge goes round the rock on the
 // other side and no retrace could be built for a hundred replans, so T_G and T^t_CPG were flown
 // and wound the tether past L_MAX (hall-cluttered seed 12 with goals held by place: 58 m of 53).
@@ -61,7 +61,8 @@
 // Pure and deterministic: RRT randomness from rt::Rng(seed, option) streams. Memory: fixed path
 // buffers from the plan. Time: up to 4 + contacts RRT-Rope queries, 2 rope shortcuts, 2 tether
 // shortcuts and 5 tether predictions per call, and on the way home up to kRetraceRebuilds + 1
-// more retraces and kRetraceRebuilds more predictions; each bounded by its own limits.
+// more retraces (a tight chord: one more segment check) and kRetraceRebuilds more predictions;
+// each bounded by its own limits.
 #pragma once
 
 #include <cstddef>
@@ -92,7 +93,8 @@ struct LocalConfig {
   double k1 = 1.0, k2 = 7.0, k3 = 1.0, k4 = 10.0;  // the paper's comparison setting
   bool options = true;       // false: T_G only (the baselines without the local planner)
   bool retrace_home = true;  // on the way home T^t_HG is the flight reversed (false: not built)
-  // A retrace chord no bridge goes round as may be kept as a tight chord (the file comment). Off
+  // A retrace chord whose bridges all go round the other way may be kept as it is, a tight chord
+  // (the file comment). Off
   // by default: on seeds 1–24 of the three small worlds it changed 6 of 72 flights and one of
   // them then came home wound (hall-cluttered seed 16: the model let go of a rack the true tether
   // stayed over), 1 of 72 against 0; with goals held by place it is what brings them home.
