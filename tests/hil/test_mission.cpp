@@ -233,4 +233,5 @@ TEST(Mission, ATightGapIsRetracedThrough) {
   EXPECT_LE(r.final_tether_m, 0.5);
   EXPECT_LE(r.max_tether_m, r.l_max_m);
   EXPECT_GE(r.diagnostics.tight_retraces, 1u) << "the tight chords were flown";
+  EXPECT_EQ(r.heap_allocations_after_init, 0u);
 }
