@@ -225,10 +225,9 @@ bool Explorer::path_ahead_free(const Vec3& pos) const {
   // The stretch the drone flies next, up to `lookahead` metres.
   double left = config_.lookahead;
   Vec3 a = pos;
-  std::size_t t = 0;  // the next tight chord
   for (std::size_t i = path_next_; i < path_.size() && left > 0.0; ++i) {
-    while (t < tight_.size() && tight_[t] + 1 < i) ++t;
-    const bool tight = t < tight_.size() && tight_[t] + 1 == i;  // path_[i - 1] → path_[i]
+    // path_[i - 1] → path_[i] is a tight chord: checked in the obstacle view
+    const bool tight = i >= 1 && std::binary_search(tight_.span().begin(), tight_.span().end(), i - 1);
     if (!(tight ? map_.obstacles() : map_.xi()).segment_free(a, path_[i])) return false;
     left -= (path_[i] - a).norm();
     a = path_[i];

@@ -191,14 +191,13 @@ bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, con
   out.clear();
   if (!out.push_back(r[0])) return false;
   Vec3 anchor = r[0];
-  if (!tight_in_.empty() && tight_in_[0] == 0) tight_.push_back(0);  // from the drone itself
-  std::size_t t = 0;  // the next tight chord of r
+  const auto starts_tight = [&](std::size_t k) {  // r[k] → r[k + 1] is a tight chord (ascending list)
+    return std::binary_search(tight_in_.span().begin(), tight_in_.span().end(), k);
+  };
+  if (starts_tight(0)) tight_.push_back(0);  // from the drone itself (the list is empty: fits)
   for (std::size_t j = 1; j + 1 < r.size(); ++j) {
-    while (t < tight_in_.size() && tight_in_[t] < j - 1) ++t;
-    const bool tight_end = t < tight_in_.size() && tight_in_[t] == j - 1;
-    const bool tight_start = (t < tight_in_.size() && tight_in_[t] == j) ||
-                             (t + 1 < tight_in_.size() && tight_in_[t + 1] == j);
-    if (!tight_end && !tight_start && (r[j + 1] - anchor).norm() <= kFanReach &&
+    const bool tight_start = starts_tight(j);
+    if (!tight_start && !starts_tight(j - 1) && (r[j + 1] - anchor).norm() <= kFanReach &&
         map.xi().triangle_free(anchor, r[j], r[j + 1]))
       continue;
     if (tight_start && !tight_.push_back(static_cast<std::uint32_t>(out.size()))) return false;
