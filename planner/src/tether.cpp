@@ -717,6 +717,29 @@ bool TetherModel::pull_slide(const CollisionSpace& s, std::size_t i, int* budget
       ++c.slid;
     }
   }
+  // Off the faces, as the true tether does (hil/src/sim/true_tether.cpp): bisection leaves a
+  // vertex slid onto an edge on a face's plane, or a rounding error beside it, where whether a
+  // ray of its triangles along that face is free is decided by rounding. It steps pull_push_off
+  // voxels away along each axis where one side is blocked and the other is not, checked as any
+  // move is (hall-cluttered seed 16: a vertex on a rack's face plane let go of the rack).
+  if (config_.pull_push_off > 0.0 && *budget > 2) {
+    const double d = config_.pull_push_off * res_;
+    const Vec3 x = contacts_[i].p;
+    Vec3 y = x;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e = d * Vec3::Unit(k);
+      const bool up = s.point_free(y + e), down = s.point_free(y - e);
+      if (up != down) y += up ? e : -e;
+    }
+    if ((y - x).squaredNorm() > 0.0 && s.point_free(y) && pull_tri(s, a, x, y, budget) &&
+        pull_tri(s, x, b, y, budget)) {
+      contacts_[i].p = y;
+      pull_unrest(i);
+      dirty_from_ = std::min(dirty_from_, i);
+      ++c.slid;
+      ++stats_.pushes;
+    }
+  }
   // Collapsed onto a neighbour or straightened: drop it if its chord triangle is free (not asked
   // again when nothing moved and the caller has just found it blocked).
   if (drop_blocked && c.slid == slid_before) return false;

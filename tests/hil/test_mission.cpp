@@ -22,13 +22,11 @@ MissionConfig short_mission(std::uint64_t seed) {
   return c;
 }
 
-// A whole hall-cluttered mission with goals held by place (planner::GlobalConfig::goal_hold_radius).
-MissionConfig hall_held_by_place(std::uint64_t seed) {
+// A whole hall-cluttered mission.
+MissionConfig hall(std::uint64_t seed) {
   MissionConfig c;
   c.world = "hall-cluttered";
   c.seed = seed;
-  c.goal_hold_radius = 2.0;
-  c.goal_hysteresis_share = 0.03;
   return c;
 }
 
@@ -161,12 +159,10 @@ TEST(Mission, TheWayHomeIsNoLongerThanTheWayOut) {
 
 // Sorties (planner::ExplorerConfig::max_sorties): among the hall's racks the tether winds round
 // the clutter, and goals a flight from home could reach come out beyond L_MAX from where the
-// drone is. With one sortie (the paper) seed 21 comes home with them unexplored; with the
-// default it goes out again with the tether home and explores them, within L_MAX.
+// drone is. With one sortie (the paper) seed 5 comes home with them unexplored (0.954 explored);
+// with the default it goes out again with the tether home and explores them, within L_MAX.
 TEST(Mission, AnotherSortieReachesWhatTheWoundTetherCouldNot) {
-  MissionConfig c;
-  c.world = "hall-cluttered";
-  c.seed = 21;
+  MissionConfig c = hall(5);
   c.sorties = 1;
   auto one = make(c);
   ASSERT_TRUE(one);
@@ -206,11 +202,12 @@ TEST(Mission, WithNoOptionPredictedHomeTheRetraceIsFlown) {
 }
 
 // On the way home a retrace predicted to leave the tether wound is built again with other bridge
-// seeds (planner::LocalPlanner::kRetraceRebuilds). With goals held by place, seed 8 of the hall
-// went home from 47 m with 7 contacts, one of its retraces (a bridge cutting a loop) was
-// predicted to end with 90 m, was flown, and the drone came home with 130 m out.
+// seeds (planner::LocalPlanner::kRetraceRebuilds). With goals held by place (the default since
+// stop 28), seed 8 of the hall once went home from 47 m with 7 contacts, one of its retraces (a
+// bridge cutting a loop) was predicted to end with 90 m, was flown, and the drone came home with
+// 130 m out.
 TEST(Mission, AWoundRetraceIsBuiltAgain) {
-  auto m = make(hall_held_by_place(8));
+  auto m = make(hall(8));
   ASSERT_TRUE(m);
   const auto& r = m->run();
   EXPECT_TRUE(r.returned_home) << r.end_state;
@@ -219,13 +216,14 @@ TEST(Mission, AWoundRetraceIsBuiltAgain) {
 }
 
 // A gap the flight went through that the map later found narrower than Ξ^E's margin is retraced
-// through as a tight chord (planner::LocalConfig::tight_chords, off by default). With goals held
-// by place, seed 22 of the hall reached a far corner with the tether near L_MAX; without tight
-// chords no retrace could be built for replan after replan, and the options flown instead wound
-// the tether past L_MAX (home with 60.2 m, 61.4 m of 51.8 at most).
+// through as a tight chord (planner::LocalConfig::tight_chords). Seed 6 of the hall flies two
+// retraces with tight chords; without them the tether is wound past L_MAX (60.1 m of 52.4 at
+// most: TAPE_DEBUG_TIGHT_CHORDS=0 tape sim --world hall-cluttered --seed 6). Before stop 28's
+// defaults, seed 22 with goals held by place showed it: no retrace could be built from a far
+// corner for replan after replan, and the options flown instead wound the tether.
 TEST(Mission, ATightGapIsRetracedThrough) {
-  MissionConfig c = hall_held_by_place(22);
-  c.tight_chords = true;
+  MissionConfig c = hall(6);
+  ASSERT_TRUE(c.tight_chords) << "on by default";
   auto m = make(c);
   ASSERT_TRUE(m);
   const auto& r = m->run();

@@ -208,6 +208,8 @@ TEST(GlobalPlanner, GoalHysteresisKeepsTheGoalWhileTheToursAreClose) {
   Global on, off;
   const Vec3 home(2, 10, 3);
   GlobalConfig c_on, c_off;
+  c_on.goal_hold_radius = c_off.goal_hold_radius = 0.0;  // by identity, the margin alone
+  c_on.goal_hysteresis_share = c_off.goal_hysteresis_share = 0.0;
   c_off.goal_hysteresis = 0.0;
   ASSERT_GT(c_on.goal_hysteresis, 0.0);
   start_in_room(on, f, c_on, home);
@@ -246,6 +248,8 @@ TEST(GlobalPlanner, GoalSwitchesBackAndForthDieOut) {
   Global on, off;
   const Vec3 home(2, 10, 3);
   GlobalConfig c_on, c_off;
+  c_on.goal_hold_radius = c_off.goal_hold_radius = 0.0;  // by identity, the margin alone
+  c_on.goal_hysteresis_share = c_off.goal_hysteresis_share = 0.0;
   c_off.goal_hysteresis = 0.0;
   start_in_room(on, f, c_on, home);
   start_in_room(off, f, c_off, home);

@@ -245,11 +245,13 @@ TEST(LocalPlanner, AGapThatNarrowedIsRetracedThroughAsATightChord) {
   const Vec3 at = flight[std::size(flight) - 1];
   ASSERT_GT(p.tether.length(), 15.0);
   ASSERT_GE(p.tether.contact_count(), 3u) << "wound round the pillar";
-  ASSERT_FALSE(p.local.config().tight_chords) << "off by default";
+  ASSERT_TRUE(p.local.config().tight_chords) << "on by default";
+  LocalConfig c = p.local.config();
+  c.tight_chords = false;
+  p.local.set_config(c);
   const LocalPlan& off = p.local.plan(h.map, p.tether, at, home, true, 1, flight);
   EXPECT_FALSE(off.options[static_cast<int>(PathOption::kHGt)].ok) << "no bridge: no retrace";
   EXPECT_EQ(off.retrace_failures, 1u);
-  LocalConfig c = p.local.config();
   c.tight_chords = true;
   p.local.set_config(c);
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {

@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "map_fixture.h"
 #include "tape/planner/tether.h"
+#include "tape/rt/prng.h"
 
 using namespace tape;
 using namespace tape::planner;
@@ -193,4 +195,62 @@ TEST(TetherOnMap, VerticesAtRestSlideAgainWhenTheMapChanges) {
   // Home straight to B's lower left corner instead of over A: about 3 m shorter.
   EXPECT_LT(m.t.length(), wrapped - 2.5);
   EXPECT_GT(m.t.contact_count(), 1u);  // B still holds it
+}
+
+namespace {
+
+// Interior vertices lying on a voxel face's plane: within 1e-4 voxel of it, the obstacle on one
+// side and free space on the other (one count per such axis).
+int on_face_planes(const TetherModel& t, const CollisionSpace& s) {
+  const double d = 1e-4 * s.resolution();
+  int n = 0;
+  const auto c = t.contacts();
+  for (std::size_t i = 1; i < c.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e = d * Vec3::Unit(k);
+      n += s.point_free(c[i].p + e) != s.point_free(c[i].p - e);
+    }
+  return n;
+}
+
+// 60 random flights of up to 12 straight legs round the two walls, then a hover: the string's
+// vertices on face planes (summed) and its vertices.
+std::pair<int, int> random_flights_on_face_planes(double push_off) {
+  int on_planes = 0, vertices = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    TwoWalls h;
+    Model m;
+    TetherConfig cfg;
+    cfg.pull_push_off = push_off;
+    m.t.set_config(cfg);
+    const Vec3 home(2, 6, 2);
+    m.t.reset(home);
+    const auto& obs = h.map.obstacles();
+    rt::Rng rng(static_cast<std::uint64_t>(trial), 7);
+    Vec3 at = home;
+    for (int k = 0; k < 12; ++k) {
+      const Vec3 p(rng.uniform(1, 19), rng.uniform(1, 11), rng.uniform(0.5, 3.5));
+      if (!obs.point_free(p) || !obs.segment_free(at, p)) continue;
+      fly(m.t, obs, at, p);
+      at = p;
+    }
+    hover(m.t, obs, at, 200);
+    on_planes += on_face_planes(m.t, obs);
+    vertices += static_cast<int>(m.t.contact_count()) - 1;
+  }
+  return {on_planes, vertices};
+}
+
+}  // namespace
+
+// A slide ends where bisection leaves it: often on the plane of a face along which the string
+// lies, where rounding decides whether its triangles' rays along that face are free (in
+// hall-cluttered seed 16, a vertex at y = −8.5000 on a rack's face let go of the rack the true
+// tether stayed over). A vertex that slid steps pull_push_off voxels off such a plane.
+TEST(TetherOnMap, SlidVerticesStepOffFacePlanes) {
+  const auto [off_planes, off_vertices] = random_flights_on_face_planes(0.0);
+  EXPECT_GT(off_planes, 0) << "the flights should leave some vertices on face planes without the step";
+  const auto [on_planes, on_vertices] = random_flights_on_face_planes(TetherConfig{}.pull_push_off);
+  EXPECT_EQ(on_planes, 0) << "of " << on_vertices << " vertices";
+  EXPECT_GT(on_vertices, 60);
 }

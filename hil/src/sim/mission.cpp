@@ -127,7 +127,8 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   ec.goal_hysteresis_share = c.goal_hysteresis_share;
   if (const char* v = std::getenv("TAPE_DEBUG_HOLD_RADIUS")) ec.goal_hold_radius = std::atof(v);  // experiments
   if (const char* v = std::getenv("TAPE_DEBUG_HOLD_SHARE")) ec.goal_hysteresis_share = std::atof(v);  // experiments
-  ec.tight_chords = c.tight_chords || std::getenv("TAPE_DEBUG_TIGHT_CHORDS");  // experiments
+  ec.tight_chords = c.tight_chords;
+  if (const char* v = std::getenv("TAPE_DEBUG_TIGHT_CHORDS")) ec.tight_chords = std::atoi(v) != 0;  // experiments
   m->lidar_rng_.reseed(c.seed, 0x4C69444152ull);  // "LiDAR": its own stream, independent of the planner's
   m->explorer_->start(w.home(), ec);
   if (!(m->planner_ = make_endpoint(c, lim, ec, w.home(), *m->explorer_, error))) return nullptr;
@@ -526,7 +527,8 @@ void Mission::vehicle_task(void* self, const rt::Tick& t) {
         if (k % 50 == 0 || !said) {
           std::fprintf(stderr, "shadow t=%.2f pos (%.2f %.2f %.2f) shadow L=%.2f cp=%zu true L=%.2f cp=%zu\n", rt::to_seconds(t.release), p.x(), p.y(), p.z(),
                        m->shadow_->length(), m->shadow_->contact_count(), m->true_tether_->length(), m->true_tether_->contact_count());
-          if (std::fabs(m->shadow_->length() - m->true_tether_->length()) > 1.0 && !said) {
+          if ((std::fabs(m->shadow_->length() - m->true_tether_->length()) > 1.0 && !said) ||
+              std::getenv("TAPE_DEBUG_SHADOW_ALL")) {
             said = true;
             for (const auto& c : m->shadow_->contacts()) std::fprintf(stderr, " (%.2f %.2f %.2f)", c.p.x(), c.p.y(), c.p.z());
             std::fprintf(stderr, "\n true:");

@@ -57,12 +57,13 @@ struct MissionConfig {
   double scan_period = 0.5;    // s between scans (the rate at which the SLAM map is published)
   double max_time = 3600.0;    // s of mission time before the run is called off
   int sorties = 3;             // planner::ExplorerConfig::max_sorties (1: the paper's single flight)
-  // planner::GlobalConfig's goal held by place and by a share of the tour (off: see there). For
-  // tests and experiments (TAPE_DEBUG_HOLD_RADIUS, TAPE_DEBUG_HOLD_SHARE); no command-line option.
-  double goal_hold_radius = 0.0, goal_hysteresis_share = 0.0;
-  // planner::LocalConfig::tight_chords (off: see there). Tests and experiments
-  // (TAPE_DEBUG_TIGHT_CHORDS); no command-line option.
-  bool tight_chords = false;
+  // planner::GlobalConfig's goal held by place and by a share of the tour, and
+  // planner::LocalConfig::tight_chords (the planner's defaults). For tests and experiments
+  // (TAPE_DEBUG_HOLD_RADIUS, TAPE_DEBUG_HOLD_SHARE, TAPE_DEBUG_TIGHT_CHORDS=0|1); no command-line
+  // option, and they reach the in-process planner only (tape-fc flies the defaults).
+  double goal_hold_radius = planner::ExplorerConfig{}.goal_hold_radius;
+  double goal_hysteresis_share = planner::ExplorerConfig{}.goal_hysteresis_share;
+  bool tight_chords = planner::ExplorerConfig{}.tight_chords;
   bool can = false;
   std::string can_faults;      // CanRig fault string ("loss=0.3,…"), implies can
   // tape-fc (sim/planner_endpoint.h): the planner runs there, over the vehicle link, lock-step.

@@ -87,10 +87,10 @@ struct ExplorerConfig {
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
   rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
   int max_idle_global_cycles = 10;   // GlobalConfig::max_idle_cycles (0: solve every cycle)
-  double goal_hold_radius = 0.0;       // GlobalConfig::goal_hold_radius (off: see there)
-  double goal_hysteresis_share = 0.0;  // GlobalConfig::goal_hysteresis_share (off: see there)
+  double goal_hold_radius = GlobalConfig{}.goal_hold_radius;            // GlobalConfig's
+  double goal_hysteresis_share = GlobalConfig{}.goal_hysteresis_share;  // GlobalConfig's
   bool retrace_home = true;          // LocalConfig::retrace_home
-  bool tight_chords = false;         // LocalConfig::tight_chords (off: see there)
+  bool tight_chords = LocalConfig{}.tight_chords;  // LocalConfig's
   // A mission that comes home with nothing left to explore, while goals were set aside this
   // sortie because every path there needed more than l_max (the tether was wound round the
   // clutter) though a path from home needs less (LocalPlan::from_home_length), goes out again

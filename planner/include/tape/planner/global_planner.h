@@ -77,14 +77,13 @@ struct GlobalConfig {
   // more than the roadmap's match distance at every scan (stope-large seed 1: 254 clusters, a
   // goal 5+ m from the last one 54 times per 100 s). And the margin is at least this share of
   // the tour's length: tours through ~250 viewpoints differ by a few per cent from one cycle to
-  // the next. Off by default: with 2 m and 3 % the goal jumped 14 times per 100 s, stope-large
-  // seed 1 flew 1239 m instead of 1523, hall-cluttered seeds 1–24 527 m instead of 639 (TSP
-  // 322 instead of 342), but 5 of the 72 TAPE missions on the three small worlds (seeds 1–24)
-  // broke L_MAX or came home wound, 0 with it off. With the retrace rebuilt when predicted
-  // wound (LocalPlanner::kRetraceRebuilds) 3 still do: from far corners with the tether near
-  // L_MAX no retrace could be built for many replans. Not solved (hil/README.md, stop 26).
-  double goal_hold_radius = 0.0;
-  double goal_hysteresis_share = 0.0;
+  // the next. With 2 m and 3 % the goal jumped 14 times per 100 s instead of 54. On by default
+  // since stop 28, with LocalConfig::tight_chords and TetherConfig::pull_push_off: alone it broke
+  // L_MAX or came home wound in 3 of 72 TAPE missions on the three small worlds (seeds 1–24),
+  // from far corners where no retrace could be built; with those two, 0 of 72 and 0 of 8 on
+  // stope-large (hil/README.md, stops 26–28). ≤ 0: by identity only.
+  double goal_hold_radius = 2.0;
+  double goal_hysteresis_share = 0.03;
 
   // The defaults before the global cycle's speed-up (bench_global --compare measures against it).
   static GlobalConfig legacy() {
@@ -94,6 +93,8 @@ struct GlobalConfig {
     c.visibility_checks = 3000;
     c.nearest_pairs_first = false;
     c.goal_hysteresis = 0.0;
+    c.goal_hold_radius = 0.0;
+    c.goal_hysteresis_share = 0.0;
     return c;
   }
 };

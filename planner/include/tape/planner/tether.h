@@ -127,6 +127,10 @@ struct TetherConfig {
   double pull_precision = 1.0 / 32.0;
   std::uint32_t pull_bisections = 8;
   bool pull_release_folds = true;
+  // kStringPull: after each slide, a vertex left on a face's plane steps this far (× resolution)
+  // off it, where rounding would decide its triangles' rays along that face (0: off; the true
+  // tether's kPushOff).
+  double pull_push_off = 0.004;
   // The rest configures kContacts (step_fraction, max_steps_per_update and slide both).
   // false: Alg. 1 as printed (a contact only where the chord CP(n)→WP is blocked). For comparison
   // only: it lets the tether jump across obstacles.
@@ -194,6 +198,7 @@ struct TetherStats {
   std::uint64_t invalid_sweeps = 0;     // nothing sensible to wrap (a waypoint path or the
                                         // tether itself inside an obstacle: map changed under it)
   std::uint64_t queries = 0;            // collision queries issued
+  std::uint64_t pushes = 0;             // kStringPull: vertices stepped off a face's plane
   std::uint64_t pull_budget_hits = 0;   // kStringPull: a sub-step used its whole check budget
                                         // (the rest of the work waits for the next sub-steps)
 };
