@@ -248,8 +248,8 @@ std::pair<int, int> random_flights_on_face_planes(double push_off) {
 // hall-cluttered seed 16, a vertex at y = −8.5000 on a rack's face let go of the rack the true
 // tether stayed over). A vertex that slid steps pull_push_off voxels off such a plane.
 TEST(TetherOnMap, SlidVerticesStepOffFacePlanes) {
-  const auto [off_planes, off_vertices] = random_flights_on_face_planes(0.0);
-  EXPECT_GT(off_planes, 0) << "the flights should leave some vertices on face planes without the step";
+  const int off_planes = random_flights_on_face_planes(0.0).first;
+  EXPECT_GT(off_planes, 0) << "without the step, the flights should leave some on face planes";
   const auto [on_planes, on_vertices] = random_flights_on_face_planes(TetherConfig{}.pull_push_off);
   EXPECT_EQ(on_planes, 0) << "of " << on_vertices << " vertices";
   EXPECT_GT(on_vertices, 60);

@@ -13,9 +13,11 @@
 // slide moved nothing rests, not slid again until it, a neighbour or the space's revision()
 // changes). A fold that holds nothing comes off (geometry.h: fold_probe), and so does a fold
 // spread over a run of up to kFoldRunMax vertices when its loop bounds a free disk (geometry.h:
-// fold_run_holds_nothing). Every change sweeps only free area, so the homotopy of the flown path
-// is kept; vertices stay in free space, so the string always comes off a corner it no longer
-// bends on. Intermediate relaxation is what the slides do continuously. Work: at most
+// fold_run_holds_nothing). After each slide a vertex left on a voxel face's plane steps
+// pull_push_off voxels off it (rounding would decide its rays along that face: the simulator's
+// true tether does the same). Every change sweeps only free area, so the homotopy of the flown
+// path is kept; vertices stay in free space, so the string always comes off a corner it no
+// longer bends on. Intermediate relaxation is what the slides do continuously. Work: at most
 // pull_checks_per_step triangle checks per sub-step (what is left waits: counted in
 // stats().pull_budget_hits); settle() runs whole passes. Measured: never shorter than the taut
 // string; on exact box pillars a few per cent long (vertices resting in pairs on the faces next
