@@ -246,7 +246,7 @@ std::pair<int, int> random_flights_on_face_planes(double push_off) {
 // A slide ends where bisection leaves it: often on the plane of a face along which the string
 // lies, where rounding decides whether its triangles' rays along that face are free (in
 // hall-cluttered seed 16, a vertex at y = −8.5000 on a rack's face let go of the rack the true
-// tether stayed over). A vertex that slid steps pull_push_off voxels off such a plane.
+// tether stayed over). After each slide a vertex steps pull_push_off voxels off such a plane.
 TEST(TetherOnMap, SlidVerticesStepOffFacePlanes) {
   const int off_planes = random_flights_on_face_planes(0.0).first;
   EXPECT_GT(off_planes, 0) << "without the step, the flights should leave some on face planes";
