@@ -50,7 +50,10 @@ void add_mission_options(CLI::App* s, MissionOptions& o) {
   s->add_option("--k", o.k, "decision function weights K1,K2,K3,K4 (default 1,7,1,10)");
   s->add_option("--l-max", m.l_max, "tether length L_MAX in metres (0: the world's largest geodesic from home)");
   s->add_option("--speed", m.speed, "flight speed, m/s")->capture_default_str();
-  s->add_option("--resolution", m.resolution, "voxel edge of the world and the planner map, m")->capture_default_str();
+  s->add_option("--resolution", m.resolution,
+                "voxel edge of the world and the planner map, m (0: the world's own: 0.25, stope-large 0.5, a tree's own, "
+                "0.25 for a mesh)")
+      ->capture_default_str();
   s->add_option("--robot-radius", m.robot_radius, "drone radius (the erosion of free space), m")->capture_default_str();
   s->add_option("--range", m.lidar.range, "LiDAR range d_max, m")->capture_default_str();
   s->add_option("--lidar-res", m.lidar.h_res_deg, "LiDAR angular resolution, degrees")->capture_default_str();

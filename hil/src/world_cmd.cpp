@@ -91,7 +91,8 @@ std::vector<Vec3> resample(const std::vector<Vec3>& p, double step) {
 }
 
 int run_list() {
-  for (const std::string& n : builtin_world_names()) std::printf("%-15s %s\n", n.c_str(), builtin_world_description(n).c_str());
+  for (const std::string& n : builtin_world_names())
+    std::printf("%-15s %4.2f m  %s\n", n.c_str(), builtin_world_resolution(n), builtin_world_description(n).c_str());
   return 0;
 }
 
@@ -100,9 +101,7 @@ int run_info(const WorldCmd& o) {
   wo.seed = o.seed;
   wo.robot_radius = o.radius;
   wo.sensor_range = o.range;
-  // OctoMap files default to the tree's own resolution.
-  const bool is_tree = o.world.size() > 3 && (o.world.substr(o.world.size() - 3) == ".bt" || o.world.substr(o.world.size() - 3) == ".ot");
-  wo.resolution = (is_tree && !o.res_given) ? 0.0 : o.res;
+  wo.resolution = o.res_given ? o.res : 0.0;  // the world's own (default_resolution())
   if (!o.home.empty()) {
     Vec3 h;
     if (!parse_vec3(o.home, &h)) {
@@ -345,7 +344,7 @@ void register_world(CLI::App& app, int& rc) {
   CLI::App* info = c->add_subcommand("info", "build a world, print its figures and costs, optionally draw it");
   info->add_option("world", o->world, "a built-in world (tape world list) or a .bt/.ot/.stl/.obj/.ply file")->required();
   info->add_option("--seed", o->seed, "built-in worlds: the seed");
-  info->add_option("--res", o->res, "voxel edge in metres (OctoMap files: the tree's own unless given)")
+  info->add_option("--res", o->res, "voxel edge in metres (default: the world's own: 0.25, stope-large 0.5, a tree's own, 0.25 for a mesh)")
       ->check(CLI::PositiveNumber)
       ->each([o](const std::string&) { o->res_given = true; });
   info->add_option("--home", o->home, "home X,Y,Z in metres (required for files)");

@@ -118,6 +118,12 @@ foreach(bad "unknown_world|--world|nowhere|unknown world 'nowhere'"
   tape_cli(cli_sim_bad_${label} "-DCMD=${tape_cmd}|sim|${opt}|${val}|--no-progress|--out|${sim_out}_${label}"
            -DRC=nonzero "-DERR_REGEX=^tape: error: sim: .*${msg_re}" -DERR_LINES=1 "-DNO_PATH=${sim_out}_${label}")
 endforeach()
+# --resolution's default is the world's own: stope-large's 0.5 m, a tree's own (geb079.bt: 0.08 m).
+tape_cli(cli_sim_own_resolution_large "-DCMD=${tape_cmd}|sim|--world|stope-large|--max-time|2|--no-progress|--json|-"
+         -DRC=0 "-DOUT_REGEX=\"resolution_m\":0\\.5,")
+tape_cli(cli_sim_own_resolution_tree
+         "-DCMD=${tape_cmd}|sim|--world|${TAPE_SHARED_DIR}/worlds/geb079.bt|--home|-5.44,-0.64,1.2|--max-time|2|--no-progress|--json|-"
+         -DRC=0 "-DOUT_REGEX=\"resolution_m\":0\\.08")
 foreach(t test_hil_world test_hil_world_files test_hil_mapper test_hil_true_tether test_hil_draw)
   target_compile_options(${t} PRIVATE $<$<CONFIG:Debug>:-O1>)  # voxel loops: as the library
 endforeach()

@@ -77,6 +77,7 @@ TEST(Mission, NoHeapInThePlannersCyclesAfterInit) {
   EXPECT_GT(r.diagnostics.replans, 5u);
   EXPECT_EQ(r.heap_allocations_after_init, 0u);
   EXPECT_GT(r.explored_fraction, 0.05);
+  EXPECT_DOUBLE_EQ(r.resolution_m, 0.25);  // the default, 0: stope-incline's own
 }
 
 TEST(Mission, BadConfigurationsNameTheirField) {
@@ -89,6 +90,7 @@ TEST(Mission, BadConfigurationsNameTheirField) {
       {[](MissionConfig& c) { c.k3 = -0.5; }, "--k"},
       {[](MissionConfig& c) { c.k2 = 1e9; }, "--k"},
       {[](MissionConfig& c) { c.resolution = 0.001; }, "--resolution"},
+      {[](MissionConfig& c) { c.resolution = -0.25; }, "--resolution"},
       {[](MissionConfig& c) { c.l_max = -3; }, "--l-max"},
       {[](MissionConfig& c) { c.max_time = 0; }, "--max-time"},
       {[](MissionConfig& c) { c.robot_radius = 100; }, "--robot-radius"},

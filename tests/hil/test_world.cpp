@@ -225,6 +225,23 @@ TEST(World, MapLimitsAreV) {
   EXPECT_DOUBLE_EQ(w.map_limits(0.5).resolution, 0.5);
 }
 
+// Resolution 0 is the world's own: stope-large, 100 m across, is built at 0.5 m; the others at
+// 0.25 m; a tree at its own (known once read), a mesh at 0.25 m.
+TEST(World, ResolutionZeroIsTheWorldsOwn) {
+  EXPECT_DOUBLE_EQ(default_resolution("stope-large"), 0.5);
+  for (const char* n : {"stope-incline", "stope-narrow", "hall-cluttered", "room-small"})
+    EXPECT_DOUBLE_EQ(default_resolution(n), 0.25) << n;
+  EXPECT_DOUBLE_EQ(default_resolution("tank.STL"), 0.25);
+  EXPECT_DOUBLE_EQ(default_resolution("floor.bt"), 0.0);
+  EXPECT_DOUBLE_EQ(default_resolution("no-such-world"), 0.0);
+  WorldOptions o;
+  o.resolution = 0;
+  std::string err;
+  auto w = make_world("stope-narrow", o, &err);
+  ASSERT_TRUE(w) << err;
+  EXPECT_DOUBLE_EQ(w->grid().resolution, 0.25);
+}
+
 TEST(World, BadInputsGiveOneLineErrors) {
   auto expect_error = [](const std::string& name, const WorldOptions& o, const std::string& needle) {
     std::string err;
@@ -236,8 +253,6 @@ TEST(World, BadInputsGiveOneLineErrors) {
   WorldOptions o;
   expect_error("stope-wide", o, "unknown world 'stope-wide'");
   expect_error("stope-wide", o, "stope-incline");
-  o.resolution = 0;
-  expect_error("stope-narrow", o, "field 'resolution'");
   o.resolution = -1;
   expect_error("stope-narrow", o, "field 'resolution'");
   o.resolution = std::numeric_limits<double>::quiet_NaN();

@@ -11,8 +11,31 @@
 using namespace tape;
 using namespace tape::hil;
 
+// At its own 0.5 m voxels (what `tape sim` flies) its pockets are in Ξ as well.
+TEST(WorldLarge, StopeLargeAtItsOwnResolution) {
+  WorldOptions o;
+  o.resolution = 0;
+  std::string err;
+  auto w = make_builtin_world("stope-large", o, &err);
+  ASSERT_TRUE(w) << err;
+  EXPECT_DOUBLE_EQ(w->grid().resolution, 0.5);
+  int pockets = 0;
+  for (const auto& [what, p] : w->landmarks()) {
+    if (what != "pocket") continue;
+    ++pockets;
+    EXPECT_TRUE(w->in_xi_at(p)) << "pocket at " << p.transpose();
+  }
+  EXPECT_EQ(pockets, 6);
+  EXPECT_GT(w->l_max(), 90.0);
+  EXPECT_LT(w->l_max(), 160.0);
+  std::printf("stope-large at 0.5 m: grid %.1f M voxels, L_MAX %.1f m, built in %.2f s\n",
+              static_cast<double>(w->grid().voxel_count()) / 1e6, w->l_max(), w->timings().total);
+}
+
+// At 0.25 m (25 M voxels): the grid's size limits and the scans' cost.
 TEST(WorldLarge, StopeLarge) {
   WorldOptions o;
+  o.resolution = 0.25;
   std::string err;
   auto w = make_builtin_world("stope-large", o, &err);
   ASSERT_TRUE(w) << err;

@@ -61,9 +61,12 @@ planner::ExplorerLimits limits_for(const World& w, const MissionConfig& c) {
 std::string check_config(const MissionConfig& c) {
   auto finite_pos = [](double v) { return std::isfinite(v) && v > 0; };
   if (!finite_pos(c.speed) || c.speed > 20) return "--speed must be in (0, 20] m/s";
-  if (!finite_pos(c.resolution) || c.resolution < 0.02 || c.resolution > 2.0)
-    return "--resolution must be in [0.02, 2] m";
-  if (!std::isfinite(c.robot_radius) || c.robot_radius < 0 || c.robot_radius > 9 * c.resolution)
+  // 0 is the world's own voxel: a built-in's or a mesh's is known here, a tree's once it is read
+  // (the world's build then checks the robot radius against it).
+  const double res = c.resolution == 0 ? default_resolution(c.world) : c.resolution;
+  if (!std::isfinite(c.resolution) || (res != 0 && (res < 0.02 || res > 2.0)))
+    return "--resolution must be in [0.02, 2] m, or 0 (the world's own)";
+  if (!std::isfinite(c.robot_radius) || c.robot_radius < 0 || (res != 0 && c.robot_radius > 9 * res))
     return "--robot-radius must be in [0, 9 voxels]";
   const double ks[] = {c.k1, c.k2, c.k3, c.k4};
   for (double k : ks)
@@ -95,6 +98,7 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   m->world_ = make_world(c.world, wo, error);
   if (!m->world_) return nullptr;
   const World& w = *m->world_;
+  m->config_.resolution = w.grid().resolution;  // 0 was the world's own
 
   // The planner, carved from one block, as on the flight computer.
   const planner::ExplorerLimits lim = limits_for(w, c);
@@ -584,6 +588,7 @@ void Mission::finish() {
   r.world = world_->name();
   r.planner = planner::to_string(config_.planner);
   r.seed = config_.seed;
+  r.resolution_m = config_.resolution;
   r.end_state = planner::to_string(out.state);
   r.return_reason = planner::to_string(out.reason);
   r.returned_home = out.state == MissionState::kDone;

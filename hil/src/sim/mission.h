@@ -51,7 +51,7 @@ struct MissionConfig {
   double k1 = 1.0, k2 = 7.0, k3 = 1.0, k4 = 10.0;
   double l_max = 0.0;          // metres; 0: the world's L_MAX (the largest geodesic from home)
   double speed = 1.0;          // m/s
-  double resolution = 0.25;    // m, world and planner map
+  double resolution = 0.0;     // m, world and planner map; 0: the world's own (default_resolution())
   double robot_radius = 0.5;   // m
   LidarConfig lidar;
   double scan_period = 0.5;    // s between scans (the rate at which the SLAM map is published)
@@ -89,6 +89,7 @@ struct MissionResult {
   bool timed_out = false;
   std::string end_state, return_reason;
   double distance_m = 0, max_tether_m = 0, final_tether_m = 0, l_max_m = 0;
+  double resolution_m = 0;  // the voxel edge the world and the planner map were built at
   double model_max_tether_m = 0, model_final_tether_m = 0;
   double explored_fraction = 0, mission_time_s = 0;
   std::uint32_t contact_points_max = 1;

@@ -48,6 +48,7 @@ nlohmann::json to_json(const MissionResult& r) {
   j["max_tether_m"] = r.max_tether_m;
   j["final_tether_m"] = r.final_tether_m;
   j["l_max_m"] = r.l_max_m;
+  j["resolution_m"] = r.resolution_m;
   j["within_l_max"] = r.max_tether_m <= r.l_max_m;
   j["model_max_tether_m"] = r.model_max_tether_m;
   j["model_final_tether_m"] = r.model_final_tether_m;
@@ -85,7 +86,7 @@ nlohmann::json to_json(const MissionResult& r) {
 }
 
 void print_summary(std::FILE* out, const MissionResult& r) {
-  std::fprintf(out, "%-26s %s\n", "world", r.world.c_str());
+  std::fprintf(out, "%-26s %s (%.3g m voxels)\n", "world", r.world.c_str(), r.resolution_m);
   std::fprintf(out, "%-26s %s (seed %llu)\n", "planner", r.planner.c_str(), static_cast<unsigned long long>(r.seed));
   std::fprintf(out, "%-26s %s%s (%s, %s)\n", "outcome", r.completed ? "completed" : "not completed",
                r.timed_out ? ", timed out" : "", r.end_state.c_str(), r.return_reason.c_str());

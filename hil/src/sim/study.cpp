@@ -377,7 +377,7 @@ namespace {
 const char* const kKnownColumns[] = {
     "mission", "world", "planner", "seed", "k1", "k2", "k3", "k4", "error", "completed", "returned_home",
     "timed_out", "end_state", "return_reason", "distance_m", "max_tether_m", "final_tether_m", "l_max_m",
-    "within_l_max", "model_max_tether_m", "model_final_tether_m", "explored_fraction", "mission_time_s",
+    "resolution_m", "within_l_max", "model_max_tether_m", "model_final_tether_m", "explored_fraction", "mission_time_s",
     "contact_points_max", "cycles.global.count", "cycles.global.p50_us", "cycles.global.p99_us",
     "cycles.global.max_us", "cycles.local.count", "cycles.local.p50_us", "cycles.local.p99_us",
     "cycles.local.max_us", "planner_memory_bytes", "heap_allocations_after_init", "cpu_s", "worker_cpu_s",

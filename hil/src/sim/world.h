@@ -54,7 +54,10 @@ struct Entrance {
 };
 
 struct WorldOptions {
-  double resolution = 0.25;      // voxel edge, metres; <= 0 for an OctoMap file: the tree's own
+  // Voxel edge, metres; 0: the world's own (default_resolution(): a built-in world's native
+  // voxel, an OctoMap file's tree, 0.25 m for a mesh), as `tape sim` and `tape world info` ask by
+  // default. Negative for an OctoMap file: the tree's own as well.
+  double resolution = 0.25;
   std::uint64_t seed = 1;        // built-in worlds: varies the details, not the character
   std::optional<Vec3> home;      // required for file worlds; overrides a built-in world's home
   std::optional<Entrance> entrance;  // file worlds; a built-in world has its own
@@ -237,6 +240,12 @@ std::vector<std::string> builtin_world_names();
 std::vector<std::string> paper_world_names();
 // One line describing a built-in world.
 std::string builtin_world_description(const std::string& name);
+// A built-in world's native voxel edge (0.25 m; stope-large, 100 m across, 0.5 m); 0 if the name
+// is not a built-in world's.
+double builtin_world_resolution(const std::string& name);
+// The voxel edge a world is built at when WorldOptions::resolution is 0: a built-in world's
+// native one, 0.25 m for a mesh, and 0 for an OctoMap file (its tree's, known once it is read).
+double default_resolution(const std::string& name_or_path);
 
 // A built-in name, or a file: .bt/.ot (OctoMap), .stl/.obj/.ply (meshes; needs the desk tools).
 std::unique_ptr<World> make_world(const std::string& name_or_path, const WorldOptions& options,

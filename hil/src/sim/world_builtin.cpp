@@ -374,19 +374,23 @@ struct Builtin {
   const char* what;
   std::unique_ptr<World> (*make)(const WorldOptions&, std::string*);
   bool paper;  // one of the paper's four environments (Fig. 2): the study's default worlds
+  // Native voxel edge, m. stope-large is 100 m across with passages of 2.5 m and more: at 0.5 m
+  // its grid has 8 times fewer voxels and a mission costs about a fifth of the CPU (seed 1:
+  // 78.9 → 13.8 s), as a real stope of that size would be mapped.
+  double resolution;
 };
 
 const Builtin kBuiltins[] = {
     {"stope-incline", "Env. 1: access tunnel, a stope on an inclined plane, a pillar, pockets behind narrow passages",
-     stope_incline, true},
+     stope_incline, true, 0.25},
     {"stope-narrow", "Env. 2: a narrower, tall stope with a rock column, an outgrowth and two pockets", stope_narrow,
-     true},
+     true, 0.25},
     {"stope-large", "Env. 3: a much larger stope (V >= 100 x 60 x 40 m) with a muck pile, outgrowths and pockets in the walls",
-     stope_large, true},
+     stope_large, true, 0.5},
     {"hall-cluttered", "Env. 4: an indoor hall with racks, pipes and columns (high entanglement risk)", hall_cluttered,
-     true},
+     true, 0.25},
     {"room-small", "a 10 x 8 x 3.5 m room with a pillar behind a short tunnel (the HIL rig's one-minute mission)",
-     room_small, false},
+     room_small, false, 0.25},
 };
 
 }  // namespace
@@ -410,9 +414,19 @@ std::string builtin_world_description(const std::string& name) {
   return {};
 }
 
+double builtin_world_resolution(const std::string& name) {
+  for (const Builtin& b : kBuiltins)
+    if (name == b.name) return b.resolution;
+  return 0;
+}
+
 std::unique_ptr<World> make_builtin_world(const std::string& name, const WorldOptions& o, std::string* error) {
   for (const Builtin& b : kBuiltins) {
-    if (name == b.name) return b.make(o, error);
+    if (name != b.name) continue;
+    if (o.resolution != 0) return b.make(o, error);
+    WorldOptions own = o;
+    own.resolution = b.resolution;
+    return b.make(own, error);
   }
   std::string names;
   for (const Builtin& b : kBuiltins) names += std::string(names.empty() ? "" : ", ") + b.name;

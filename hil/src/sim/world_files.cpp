@@ -25,6 +25,8 @@ namespace tape::hil {
 
 namespace {
 
+constexpr double kMeshResolution = 0.25;  // m, a mesh world's voxel when none is asked for
+
 std::string lower_ext(const std::string& path) {
   const auto slash = path.find_last_of('/');
   const auto dot = path.find_last_of('.');
@@ -54,6 +56,13 @@ bool mesh_worlds_available() {
 #else
   return false;
 #endif
+}
+
+double default_resolution(const std::string& name_or_path) {
+  const std::string ext = lower_ext(name_or_path);
+  if (ext == ".bt" || ext == ".ot") return 0;
+  if (ext == ".stl" || ext == ".obj" || ext == ".ply") return kMeshResolution;
+  return builtin_world_resolution(name_or_path);
 }
 
 std::unique_ptr<World> make_world(const std::string& name_or_path, const WorldOptions& o, std::string* error) {
@@ -207,9 +216,11 @@ std::unique_ptr<World> load_mesh_world(const std::string& path, const WorldOptio
     *error = path + ": field 'margin' must be >= 0 metres";
     return nullptr;
   }
-  const double res = o.resolution;
+  WorldOptions own = o;
+  if (own.resolution == 0) own.resolution = kMeshResolution;
+  const double res = own.resolution;
   const Vec3 pad = Vec3::Constant(std::max(o.margin, 2.0 * (res > 0 ? res : 0)));
-  WorldBuilder b(path, {lo - pad, hi + pad}, o);
+  WorldBuilder b(path, {lo - pad, hi + pad}, own);
   if (!b.ok()) {
     *error = b.error();
     return nullptr;
