@@ -58,7 +58,9 @@ class MemoryPlan {
 };
 
 // One contiguous block, cache-line aligned, prefaulted (zeroed) so that first use in a cycle does
-// not page-fault. Owning when made by allocate(); borrowed when made by wrap().
+// not page-fault; allocate() makes a block of 2 MiB or more 2 MiB-aligned, in transparent huge
+// pages where the kernel grants them (madvise). Owning when made by allocate(); borrowed when
+// made by wrap().
 class MemoryBlock {
  public:
   MemoryBlock() = default;
