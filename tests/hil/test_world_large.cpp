@@ -1,5 +1,5 @@
-// The large stope (Env. 3, 25 M voxels): its size, its yardsticks and what they cost. Host release
-// only (label slow).
+// The large stope (Env. 3: 3.2 M voxels at its own 0.5 m, 25 M at 0.25 m): its size, its yardsticks
+// and what they cost. Host release only (label slow).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -11,7 +11,30 @@
 using namespace tape;
 using namespace tape::hil;
 
-// At its own 0.5 m voxels (what `tape sim` flies) its pockets are in Ξ as well.
+namespace {
+
+// What stope-large is at any resolution: V at least 100 x 60 x 40 m, home and the six pockets in
+// Ξ, L_MAX of about 100 m.
+void expect_stope_large(const World& w) {
+  const Vec3 v = w.volume().size();
+  EXPECT_GE(v.x(), 100.0);
+  EXPECT_GE(v.y(), 60.0);
+  EXPECT_GE(v.z(), 40.0);
+  EXPECT_TRUE(w.in_xi_at(w.home()));
+  int pockets = 0;
+  for (const auto& [what, p] : w.landmarks()) {
+    if (what != "pocket") continue;
+    ++pockets;
+    EXPECT_TRUE(w.in_xi_at(p)) << "pocket at " << p.transpose();
+  }
+  EXPECT_EQ(pockets, 6);
+  EXPECT_GT(w.l_max(), 90.0);
+  EXPECT_LT(w.l_max(), 160.0);
+}
+
+}  // namespace
+
+// At its own 0.5 m voxels, what `tape sim` flies.
 TEST(WorldLarge, StopeLargeAtItsOwnResolution) {
   WorldOptions o;
   o.resolution = 0;
@@ -19,15 +42,7 @@ TEST(WorldLarge, StopeLargeAtItsOwnResolution) {
   auto w = make_builtin_world("stope-large", o, &err);
   ASSERT_TRUE(w) << err;
   EXPECT_DOUBLE_EQ(w->grid().resolution, 0.5);
-  int pockets = 0;
-  for (const auto& [what, p] : w->landmarks()) {
-    if (what != "pocket") continue;
-    ++pockets;
-    EXPECT_TRUE(w->in_xi_at(p)) << "pocket at " << p.transpose();
-  }
-  EXPECT_EQ(pockets, 6);
-  EXPECT_GT(w->l_max(), 90.0);
-  EXPECT_LT(w->l_max(), 160.0);
+  expect_stope_large(*w);
   std::printf("stope-large at 0.5 m: grid %.1f M voxels, L_MAX %.1f m, built in %.2f s\n",
               static_cast<double>(w->grid().voxel_count()) / 1e6, w->l_max(), w->timings().total);
 }
@@ -39,20 +54,7 @@ TEST(WorldLarge, StopeLarge) {
   std::string err;
   auto w = make_builtin_world("stope-large", o, &err);
   ASSERT_TRUE(w) << err;
-  const Vec3 v = w->volume().size();
-  EXPECT_GE(v.x(), 100.0);
-  EXPECT_GE(v.y(), 60.0);
-  EXPECT_GE(v.z(), 40.0);
-  EXPECT_TRUE(w->in_xi_at(w->home()));
-  int pockets = 0;
-  for (const auto& [what, p] : w->landmarks()) {
-    if (what != "pocket") continue;
-    ++pockets;
-    EXPECT_TRUE(w->in_xi_at(p)) << "pocket at " << p.transpose();
-  }
-  EXPECT_EQ(pockets, 6);
-  EXPECT_GT(w->l_max(), 90.0);
-  EXPECT_LT(w->l_max(), 160.0);
+  expect_stope_large(*w);
   const auto& t = w->timings();
   std::printf("stope-large: grid %.1f M voxels, free %.2f M, L_MAX %.1f m; build %.2f s (generate %.2f, connect %.2f, "
               "erode %.2f, L_MAX %.3f, observable %.2f)\n",
