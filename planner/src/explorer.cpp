@@ -117,7 +117,6 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   plan_age_ = 0;
   reached_ = false;
   beyond_this_sortie_ = 0;
-  tether_asides_ = 0;
   sortie_crumb_ = 1;
   out_ = PlannerOutput{};
   diag_ = ExplorerDiagnostics{};
@@ -136,10 +135,10 @@ const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::Pha
   if (state_ == MissionState::kExplore) {
     if (g.return_home) {
       state_ = MissionState::kReturnHome;
-      // What is left is goals set aside, and this sortie the local planner set goals aside as
-      // beyond the tether: not explored, the reason is the tether (the flight is the same). The
-      // global cycle does not say why each one is aside, so a no-path goal counts here too.
-      const bool left_beyond = g.set_aside > 0 && tether_asides_ > 0;
+      // What is left includes a goal the local planner set aside as beyond the tether: not
+      // explored, the reason is the tether (the flight is the same). Goals left aside for
+      // another reason (no path, not cleared from their viewpoint) do not make it the tether's.
+      const bool left_beyond = g.aside_beyond_tether > 0;
       reason_ = g.beyond_tether || left_beyond ? ReturnReason::kTether : ReturnReason::kExplored;
       need_plan_ = true;
     } else if (g.have_goal && reached_ && (g.goal - reached_pos_).norm() <= GlobalPlanner::kAsideRadius) {
@@ -307,7 +306,6 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
       // Out again with the tether home: what was beyond its reach wound round the clutter may not be.
       ++diag_.sorties;
       beyond_this_sortie_ = 0;
-      tether_asides_ = 0;
       sortie_crumb_ = global_.roadmap().nodes().size();
       global_.forget_asides();
       state_ = MissionState::kExplore;
@@ -379,10 +377,9 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
         if (lp.goal_unreachable) ++diag_.goals_unreachable;
         if (lp.beyond_tether) {
           ++diag_.goals_beyond_tether;
-          ++tether_asides_;
           if (lp.from_home_length <= config_.l_max) ++beyond_this_sortie_;  // a new sortie could reach it
         }
-        global_.set_aside(goal_, config_.aside_cycles);
+        global_.set_aside(goal_, config_.aside_cycles, lp.beyond_tether);
         have_goal_ = false;
         path_.clear();
         path_next_ = 0;

@@ -62,11 +62,12 @@ bool GlobalPlanner::init(rt::Carver& c, const GlobalLimits& l) {
   return true;
 }
 
-void GlobalPlanner::set_aside(const Vec3& viewpoint, int cycles) {
+void GlobalPlanner::set_aside(const Vec3& viewpoint, int cycles, bool beyond_tether) {
   dirty_ = true;
   const std::uint64_t until = cycle_index_ + static_cast<std::uint64_t>(cycles > 0 ? cycles : 1);
   for (Aside& a : aside_)
     if ((a.where - viewpoint).norm() <= kAsideRadius) {
+      a.beyond_tether = a.beyond_tether || beyond_tether;
       if (a.until == UINT64_MAX) return;
       a.until = ++a.count >= kMaxRetries ? UINT64_MAX : until;
       return;
@@ -84,7 +85,7 @@ void GlobalPlanner::set_aside(const Vec3& viewpoint, int cycles) {
       ++aside_forgotten_;
     }
   }
-  aside_.push_back({viewpoint, until, 1});
+  aside_.push_back({viewpoint, until, 1, beyond_tether});
 }
 
 void GlobalPlanner::reset(const Vec3& home, const FrontierFilters& filters) {
@@ -232,10 +233,15 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
     }
     const Vec3& vp = clusters[k].viewpoint;
     int aside = 0;  // 1: for now, 2: for good
+    bool beyond = false;
     for (const Aside& a : aside_)
-      if (a.until > cycle_index_ && (a.where - vp).norm() <= kAsideRadius) aside = a.until == UINT64_MAX ? 2 : 1;
+      if (a.until > cycle_index_ && (a.where - vp).norm() <= kAsideRadius) {
+        aside = a.until == UINT64_MAX ? 2 : 1;
+        beyond = beyond || a.beyond_tether;
+      }
     if (aside) {
       ++(aside == 2 ? out_.abandoned : out_.set_aside);
+      if (beyond) ++out_.aside_beyond_tether;
       continue;
     }
     // Not joined to the roadmap yet: the local planner may still find a way (RRT-Rope), so it

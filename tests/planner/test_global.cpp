@@ -154,6 +154,32 @@ TEST(GlobalPlanner, SetAsideGoalIsSkippedThenReturnsThenIsAbandoned) {
   EXPECT_EQ(g.gp.output().aside_forgotten, 0u);
 }
 
+// Which places were set aside as beyond the tether is remembered with them (the explorer's
+// return reason: the tether only if such a goal is left), and a place keeps it once given.
+TEST(GlobalPlanner, PlacesSetAsideAsBeyondTheTetherAreCounted) {
+  Room f;
+  Global g;
+  const Vec3 home(2, 10, 3), drone(12, 10, 3);
+  g.gp.reset(home, {});
+  fly(g.gp, f.map, home, drone);
+  const GlobalOutput first = g.gp.cycle(f.map, drone, {}, 0);
+  ASSERT_TRUE(first.have_goal);
+  g.gp.set_aside(first.goal, 3);
+  const GlobalOutput plain = g.gp.cycle(f.map, drone, {}, 0);
+  EXPECT_EQ(plain.set_aside, 1u);
+  EXPECT_EQ(plain.aside_beyond_tether, 0u) << "no path is not the tether";
+  ASSERT_TRUE(plain.have_goal);
+  g.gp.set_aside(plain.goal, 3, /*beyond_tether=*/true);
+  const GlobalOutput both = g.gp.cycle(f.map, drone, {}, 0);
+  EXPECT_EQ(both.set_aside, 2u);
+  EXPECT_EQ(both.aside_beyond_tether, 1u);
+  g.gp.set_aside(plain.goal, 3);  // again, for another reason: still the tether's
+  EXPECT_EQ(g.gp.cycle(f.map, drone, {}, 0).aside_beyond_tether, 1u);
+  for (int c = 0; c < 5; ++c) g.gp.cycle(f.map, drone, {}, 0);
+  EXPECT_EQ(g.gp.output().set_aside, 0u) << "both back after their cycles";
+  EXPECT_EQ(g.gp.output().aside_beyond_tether, 0u);
+}
+
 // With every remembered place abandoned, a new place still gets remembered: the oldest abandoned
 // one makes room, counted. Before, the new place was not remembered and came back every cycle.
 TEST(GlobalPlanner, AFullAsideListForgetsTheOldestAbandonedPlace) {

@@ -222,7 +222,6 @@ class Explorer {
   int plan_age_ = 0;
   bool reached_ = false;        // the last goal was reached at reached_at_
   std::uint64_t beyond_this_sortie_ = 0;  // goals set aside as beyond the tether since home, within l_max of it
-  std::uint64_t tether_asides_ = 0;       // goals set aside as beyond the tether since home
   Vec3 reached_pos_ = Vec3::Zero();
   rt::Nanos reached_at_ = 0;
   PlannerOutput out_{};

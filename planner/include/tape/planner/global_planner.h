@@ -117,6 +117,7 @@ struct GlobalOutput {
   std::uint32_t estimated = 0;        // not yet joined to the roadmap: costs estimated (in the tour)
   std::uint32_t set_aside = 0;        // the local planner found no path there lately
   std::uint32_t abandoned = 0;        // … kMaxRetries times: not planned for again
+  std::uint32_t aside_beyond_tether = 0;  // of set_aside and abandoned: set aside as beyond the tether
   std::uint64_t aside_forgotten = 0;  // abandoned places dropped to remember newer ones (since reset)
   std::uint32_t out_of_tether = 0;    // reachable but farther from home than the tether allows
   std::uint32_t map_changes = 0;      // applied this cycle
@@ -153,8 +154,10 @@ class GlobalPlanner {
   // planner found no path there); the kMaxRetries-th time for the same place, for good (counted as
   // abandoned in every later output, never silently). At most kMaxAside places; when full, the
   // oldest temporary one is replaced, and with none, the oldest abandoned one (it may come back:
-  // counted in GlobalOutput::aside_forgotten). O(kMaxAside).
-  void set_aside(const Vec3& viewpoint, int cycles);
+  // counted in GlobalOutput::aside_forgotten). `beyond_tether`: the reason was the tether (every
+  // path there needed more than l_max); a place keeps it once given (GlobalOutput::
+  // aside_beyond_tether). O(kMaxAside).
+  void set_aside(const Vec3& viewpoint, int cycles, bool beyond_tether = false);
   // Forgets every place set aside (a new sortie from home: with the tether home, places beyond
   // its reach before may not be now). O(1).
   void forget_asides() {
@@ -205,6 +208,7 @@ class GlobalPlanner {
     Vec3 where;
     std::uint64_t until;  // UINT64_MAX: abandoned
     int count;
+    bool beyond_tether;   // set aside as beyond the tether, this time or an earlier one
   };
   rt::FixedVector<Aside, kMaxAside> aside_;
   GlobalOutput out_{};
