@@ -47,6 +47,14 @@ void start_in_room(Global& g, const Room& f, const GlobalConfig& c, const Vec3& 
   fly(g.gp, f.map, home, Vec3(12, 17, 3));
 }
 
+// Home at the room's west end, the drone flown to `drone`: the first cycle's output.
+GlobalOutput first_cycle(Global& g, Room& f, const Vec3& drone) {
+  const Vec3 home(2, 10, 3);
+  g.gp.reset(home, {});
+  fly(g.gp, f.map, home, drone);
+  return g.gp.cycle(f.map, drone, {}, 0);
+}
+
 }  // namespace
 
 TEST(GlobalPlanner, TourFromDroneThroughViewpointsToHome) {
@@ -133,10 +141,8 @@ TEST(GlobalPlanner, NearestAndBiggestBaselines) {
 TEST(GlobalPlanner, SetAsideGoalIsSkippedThenReturnsThenIsAbandoned) {
   Room f;
   Global g;
-  const Vec3 home(2, 10, 3), drone(12, 10, 3);
-  g.gp.reset(home, {});
-  fly(g.gp, f.map, home, drone);
-  const GlobalOutput first = g.gp.cycle(f.map, drone, {}, 0);
+  const Vec3 drone(12, 10, 3);
+  const GlobalOutput first = first_cycle(g, f, drone);
   ASSERT_TRUE(first.have_goal);
   g.gp.set_aside(first.goal, 2);
   const GlobalOutput second = g.gp.cycle(f.map, drone, {}, 0);
@@ -159,10 +165,8 @@ TEST(GlobalPlanner, SetAsideGoalIsSkippedThenReturnsThenIsAbandoned) {
 TEST(GlobalPlanner, PlacesSetAsideAsBeyondTheTetherAreCounted) {
   Room f;
   Global g;
-  const Vec3 home(2, 10, 3), drone(12, 10, 3);
-  g.gp.reset(home, {});
-  fly(g.gp, f.map, home, drone);
-  const GlobalOutput first = g.gp.cycle(f.map, drone, {}, 0);
+  const Vec3 drone(12, 10, 3);
+  const GlobalOutput first = first_cycle(g, f, drone);
   ASSERT_TRUE(first.have_goal);
   g.gp.set_aside(first.goal, 3);
   const GlobalOutput plain = g.gp.cycle(f.map, drone, {}, 0);
@@ -185,10 +189,8 @@ TEST(GlobalPlanner, PlacesSetAsideAsBeyondTheTetherAreCounted) {
 TEST(GlobalPlanner, AFullAsideListForgetsTheOldestAbandonedPlace) {
   Room f;
   Global g;
-  const Vec3 home(2, 10, 3), drone(12, 10, 3);
-  g.gp.reset(home, {});
-  fly(g.gp, f.map, home, drone);
-  const GlobalOutput first = g.gp.cycle(f.map, drone, {}, 0);
+  const Vec3 drone(12, 10, 3);
+  const GlobalOutput first = first_cycle(g, f, drone);
   ASSERT_TRUE(first.have_goal);
   for (std::size_t i = 0; i < GlobalPlanner::kMaxAside; ++i)  // far from every viewpoint, 2 m apart
     for (int k = 0; k < GlobalPlanner::kMaxRetries; ++k) g.gp.set_aside(Vec3(100.0 + 2.0 * static_cast<double>(i), -50, 0), 2);
