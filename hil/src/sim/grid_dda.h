@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 #include <limits>
 
@@ -76,58 +77,283 @@ inline bool segment_matches(const GridGeometry& g, const unsigned char* cells, u
   return true;
 }
 
+// Bricks of 4 × 4 × 4 voxels over a grid (brick (bx, by, bz) holds voxels 4bx … 4bx + 3, …), and
+// super bricks of 4 × 4 × 4 bricks, with a count for each: cast() passes over a brick or a super
+// brick whose count is 0 without looking inside. The mapper counts, per brick, its voxels that
+// are solid or not known yet, and per super brick, its bricks not at 0: a brick at 0 is known and
+// free, so a ray in it has nothing to visit and nothing to stop it. Bricks and super bricks partly
+// outside the grid never reach 0 (their outside parts are never counted off).
+struct Bricks {
+  static constexpr int kShift = 2, kEdge = 1 << kShift;  // the same ratio between both levels
+  const std::uint8_t* count = nullptr;                  // per brick; nullptr: nothing passed over
+  const std::uint8_t* super_count = nullptr;            // per super brick
+  int nx = 0, ny = 0, nz = 0;                           // bricks per axis: ceil(voxels / 4)
+  int snx = 0, sny = 0, snz = 0;                        // super bricks per axis: ceil(bricks / 4)
+  static int over(int n) { return (n + kEdge - 1) >> kShift; }
+  // Brick of a voxel, and super brick of a brick.
+  std::size_t brick_of(int x, int y, int z) const { return index(x >> kShift, y >> kShift, z >> kShift, nx, ny); }
+  std::size_t super_of(int bx, int by, int bz) const { return index(bx >> kShift, by >> kShift, bz >> kShift, snx, sny); }
+  static std::size_t index(int x, int y, int z, int nx, int ny) {
+    return static_cast<std::size_t>(x) +
+           static_cast<std::size_t>(nx) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny) * static_cast<std::size_t>(z));
+  }
+};
+
 // A ray from `o` (inside the grid) along the unit direction `u` up to `range` metres, over a dense
 // byte grid whose outer layer is solid, so the walk needs no bounds checks: it must stop at a solid
 // voxel before it could leave the grid. The walk enters voxels at t <= range and stops at the first
 // solid one; visit(index, solid) is called for each voxel entered whose byte has no bit of
 // `quiet_mask` (0: every one; the mapper passes its "known" bit, so a ray through known space
-// costs a byte test per voxel). Returns the voxels entered. Time: O(range / resolution).
-template <typename Visit>
-inline std::size_t cast(const GridGeometry& g, const unsigned char* cells, unsigned char solid_mask, const Vec3& o,
-                        const Vec3& u, double range, Visit&& visit, unsigned char quiet_mask = 0) {
-  const Vec3 q = (o - g.origin) / g.resolution;
-  const long stride[3] = {1, g.nx, static_cast<long>(g.nx) * g.ny};
-  long idx = 0;
-  long step[3];
-  double t_max[3], t_delta[3];
-  for (int k = 0; k < 3; ++k) {
-    const double f = std::floor(q[k]);
-    idx += static_cast<long>(f) * stride[k];
-    if (u[k] > 0) {
-      step[k] = stride[k];
-      t_delta[k] = g.resolution / u[k];
-      t_max[k] = (f + 1.0 - q[k]) * t_delta[k];
-    } else if (u[k] < 0) {
-      step[k] = -stride[k];
-      t_delta[k] = -g.resolution / u[k];
-      t_max[k] = (q[k] - f) * t_delta[k];
-    } else {
-      step[k] = 0;
-      t_delta[k] = std::numeric_limits<double>::infinity();
-      t_max[k] = std::numeric_limits<double>::infinity();
+// costs a byte test per voxel). Returns the voxels entered, those passed over included.
+//
+// The crossing times are in fixed point (integers, 2^-24 voxel edges along the ray): the k-th
+// crossing of an axis is at exactly T0 + k·Δ, and every fourth crossing is a brick face, every
+// sixteenth a super brick face. So with `bricks` the walk can step brick by brick (or super brick
+// by super brick) over those at count 0 and come back down to the voxels, in the state the
+// voxel-by-voxel walk reaches, to the bit: the visits and the return value are the same as
+// without `bricks` (tested). Ties go to z, then y, then x. Time: O(range / resolution) voxel
+// steps without bricks; with them, one step per brick or super brick passed over, and a few
+// dozen operations to go up or down a level.
+class Caster {
+ public:
+  // The rays' common part: the origin's voxel and its place in it, the range, the strides.
+  Caster(const GridGeometry& g, const unsigned char* cells, unsigned char solid_mask, const Vec3& o, double range,
+         unsigned char quiet_mask = 0, const Bricks* bricks = nullptr)
+      : cells_(cells), solid_mask_(solid_mask), quiet_mask_(quiet_mask), bricks_(bricks) {
+    const Vec3 q = (o - g.origin) / g.resolution;
+    for (int k = 0; k < 3; ++k) {
+      const double f = std::floor(q[k]);
+      v0_[k] = static_cast<int>(f);
+      below_[k] = q[k] - f;
+      above_[k] = f + 1.0 - q[k];
+    }
+    end_ = fixed(range / g.resolution);
+    stride_[0] = 1, stride_[1] = g.nx, stride_[2] = static_cast<long>(g.nx) * g.ny;
+    idx0_ = v0_[0] * stride_[0] + v0_[1] * stride_[1] + v0_[2] * stride_[2];
+    if (bricks && bricks->count) {
+      bstride_[1] = bricks->nx, bstride_[2] = static_cast<long>(bricks->nx) * bricks->ny;
+      sstride_[1] = bricks->snx, sstride_[2] = static_cast<long>(bricks->snx) * bricks->sny;
+      bidx0_ = static_cast<long>(bricks->brick_of(v0_[0], v0_[1], v0_[2]));
     }
   }
-  // The three crossings in scalars (not an array indexed by the axis): half the time per step.
-  double tx = t_max[0], ty = t_max[1], tz = t_max[2];
-  for (std::size_t n = 1;; ++n) {
-    const unsigned char c = cells[idx];
-    const bool solid = (c & solid_mask) != 0;
-    if (!(c & quiet_mask)) visit(idx, solid);
-    if (solid) return n;
-    const bool x_first = tx < ty;
-    const double m = x_first ? tx : ty;
-    const bool z_first = tz <= m;  // ties go to z, then y, as in walk()
-    if ((z_first ? tz : m) > range) return n;
-    if (z_first) {
-      idx += step[2];
-      tz += t_delta[2];
-    } else if (x_first) {
-      idx += step[0];
-      tx += t_delta[0];
-    } else {
-      idx += step[1];
-      ty += t_delta[1];
+
+  // One ray along the unit direction u (see cast()).
+  template <typename Visit>
+  std::size_t ray(const Vec3& u, Visit&& visit) const;
+
+ private:
+  using T = std::int64_t;
+  static constexpr double kOne = 16777216.0;  // 2^24
+  // Capped at 2^33 voxel edges, so that no sum below overflows; a range is below 2^15 of them.
+  static T fixed(double t) { return static_cast<T>((t < 8589934592.0 ? t : 8589934592.0) * kOne + 0.5); }
+
+  const unsigned char* cells_;
+  unsigned char solid_mask_, quiet_mask_;
+  const Bricks* bricks_;
+  int v0_[3];
+  double below_[3], above_[3];  // the origin's distance to its voxel's lower and upper faces, in voxels
+  T end_;
+  long stride_[3], bstride_[3] = {1, 0, 0}, sstride_[3] = {1, 0, 0};
+  long idx0_ = 0, bidx0_ = 0;
+};
+
+template <typename Visit>
+inline std::size_t cast(const GridGeometry& g, const unsigned char* cells, unsigned char solid_mask, const Vec3& o,
+                        const Vec3& u, double range, Visit&& visit, unsigned char quiet_mask = 0,
+                        const Bricks* bricks = nullptr) {
+  return Caster(g, cells, solid_mask, o, range, quiet_mask, bricks).ray(u, visit);
+}
+
+template <typename Visit>
+std::size_t Caster::ray(const Vec3& u, Visit&& visit) const {
+  constexpr int kE = Bricks::kEdge, kS = Bricks::kShift, kM = kE - 1;
+  const unsigned char* cells = cells_;
+  const unsigned char solid_mask = solid_mask_, quiet_mask = quiet_mask_;
+  const Bricks* bricks = bricks_;
+  const T end = end_;
+  const long* stride = stride_;
+  int v[3] = {v0_[0], v0_[1], v0_[2]}, dir[3];
+  T t[3], d[3];
+  for (int k = 0; k < 3; ++k) {  // without branches on the direction's signs (random per ray)
+    const double a = std::fabs(u[k]);
+    const double inv = a > 0 ? 1.0 / a : 1e300;
+    dir[k] = (u[k] > 0) - (u[k] < 0);
+    d[k] = fixed(inv);
+    t[k] = a > 0 ? fixed((u[k] > 0 ? above_[k] : below_[k]) * inv) : d[k];
+  }
+  const int* v0 = v0_;
+  auto entered = [&] {  // every crossing enters one voxel
+    return static_cast<std::size_t>(1 + std::abs(v[0] - v0[0]) + std::abs(v[1] - v0[1]) + std::abs(v[2] - v0[2]));
+  };
+  const long step[3] = {dir[0] * stride[0], dir[1] * stride[1], dir[2] * stride[2]};
+  // The coordinate (mod 4) at which the walk has just entered a new brick along an axis.
+  const int first[3] = {dir[0] > 0 ? 0 : kM, dir[1] > 0 ? 0 : kM, dir[2] > 0 ? 0 : kM};
+  const std::uint8_t* count = bricks ? bricks->count : nullptr;
+  const std::uint8_t* super_count = bricks ? bricks->super_count : nullptr;
+  const long bstep[3] = {dir[0], dir[1] * bstride_[1], dir[2] * bstride_[2]};
+  const long sstep[3] = {dir[0], dir[1] * sstride_[1], dir[2] * sstride_[2]};
+  const T bd[3] = {kE * d[0], kE * d[1], kE * d[2]};  // between brick faces
+  const T sd[3] = {kE * bd[0], kE * bd[1], kE * bd[2]};
+  // One level up: the next crossing of a face of the larger cell along each axis is the crossing
+  // of the smaller cells that many cells on.
+  auto up = [&](const int* c, const T* tc, const T* dc, int* cu, T* tu) {
+    for (int k = 0; k < 3; ++k) {
+      cu[k] = c[k] >> kS;
+      const int r = dir[k] > 0 ? kM - (c[k] & kM) : (c[k] & kM);
+      tu[k] = dir[k] != 0 ? tc[k] + r * dc[k] : tc[k];
     }
+  };
+  // One level down, in the larger cell cu, once the crossings up to (at, axis) in the walk's order
+  // (by time, ties to z, then y, then x) are made (axis -1: those at or before `at`): along each
+  // axis, the smaller cells' crossings still to come in it are those after.
+  auto down = [&](const int* cu, const T* tu, const T* dc, T at, int axis, int* c, T* tc, int level) {
+    for (int k = 0; k < 3; ++k) {
+      if (dir[k] == 0) {
+        c[k] = v0[k] >> (level * kS);
+        tc[k] = tu[k];
+        continue;
+      }
+      int pending = 0;
+      for (int i = 1; i < kE; ++i) {
+        const T x = tu[k] - i * dc[k];
+        pending += x > at || (x == at && k < axis);
+      }
+      tc[k] = tu[k] - pending * dc[k];
+      c[k] = dir[k] > 0 ? (cu[k] << kS) + kM - pending : (cu[k] << kS) + pending;
+    }
+  };
+  long idx = idx0_;
+  long bidx = bidx0_;
+  int b[3], s[3];
+  T tb[3], ts[3];
+  for (;;) {
+    // Voxel by voxel, the three crossings in scalars (not an array indexed by the axis: half the
+    // time per step).
+    {
+      int x = v[0], y = v[1], z = v[2];
+      T tx = t[0], ty = t[1], tz = t[2];
+      bool clear = false;  // entered a brick at count 0
+      for (;;) {
+        const unsigned char c = cells[idx];
+        const bool solid = (c & solid_mask) != 0;
+        if (!(c & quiet_mask)) visit(idx, solid);
+        if (solid) break;
+        const bool x_first = tx < ty;
+        const T m = x_first ? tx : ty;
+        const bool z_first = tz <= m;
+        if ((z_first ? tz : m) > end) break;
+        if (z_first) {
+          z += dir[2];
+          idx += step[2];
+          tz += d[2];
+          if ((z & kM) == first[2] && count) {
+            bidx += bstep[2];
+            clear = count[bidx] == 0;
+          }
+        } else if (x_first) {
+          x += dir[0];
+          idx += step[0];
+          tx += d[0];
+          if ((x & kM) == first[0] && count) {
+            bidx += bstep[0];
+            clear = count[bidx] == 0;
+          }
+        } else {
+          y += dir[1];
+          idx += step[1];
+          ty += d[1];
+          if ((y & kM) == first[1] && count) {
+            bidx += bstep[1];
+            clear = count[bidx] == 0;
+          }
+        }
+        if (clear) break;
+      }
+      v[0] = x, v[1] = y, v[2] = z;
+      t[0] = tx, t[1] = ty, t[2] = tz;
+      if (!clear) return entered();
+    }
+    up(v, t, d, b, tb);
+    long sidx = static_cast<long>(bricks->super_of(b[0], b[1], b[2]));
+    int axis = -1;
+    T at = 0;
+    for (;;) {
+      // Brick by brick (in scalars, as the voxel walk), until a brick not at 0, a super brick at
+      // 0, or the range.
+      bool super_clear = false;
+      {
+        T tbx = tb[0], tby = tb[1], tbz = tb[2];
+        int bx = b[0], by = b[1], bz = b[2];
+        for (;;) {
+          const bool x_first = tbx < tby;
+          const T m = x_first ? tbx : tby;
+          const bool z_first = tbz <= m;
+          if (z_first) {
+            axis = 2, at = tbz;
+            if (at > end) break;
+            bz += dir[2];
+            bidx += bstep[2];
+            tbz += bd[2];
+            if ((bz & kM) == first[2] && super_count) {
+              sidx += sstep[2];
+              super_clear = super_count[sidx] == 0;
+            }
+          } else if (x_first) {
+            axis = 0, at = tbx;
+            if (at > end) break;
+            bx += dir[0];
+            bidx += bstep[0];
+            tbx += bd[0];
+            if ((bx & kM) == first[0] && super_count) {
+              sidx += sstep[0];
+              super_clear = super_count[sidx] == 0;
+            }
+          } else {
+            axis = 1, at = tby;
+            if (at > end) break;
+            by += dir[1];
+            bidx += bstep[1];
+            tby += bd[1];
+            if ((by & kM) == first[1] && super_count) {
+              sidx += sstep[1];
+              super_clear = super_count[sidx] == 0;
+            }
+          }
+          if (super_clear || count[bidx] != 0) break;
+        }
+        b[0] = bx, b[1] = by, b[2] = bz;
+        tb[0] = tbx, tb[1] = tby, tb[2] = tbz;
+      }
+      if (at > end) {  // the range ends in this brick: where the voxel walk would have stopped
+        down(b, tb, d, end, -1, v, t, 0);
+        return entered();
+      }
+      if (!super_clear) break;  // into the voxels of brick b
+      // Super brick by super brick, until one not at 0 or the range.
+      up(b, tb, bd, s, ts);
+      for (;;) {
+        const bool x_first = ts[0] < ts[1];
+        const T m = x_first ? ts[0] : ts[1];
+        axis = ts[2] <= m ? 2 : (x_first ? 0 : 1);
+        at = ts[axis];
+        if (at > end) break;
+        s[axis] += dir[axis];
+        sidx += sstep[axis];
+        ts[axis] += sd[axis];
+        if (super_count[sidx] != 0) break;
+      }
+      if (at > end) {
+        down(s, ts, bd, end, -1, b, tb, 1);
+        down(b, tb, d, end, -1, v, t, 0);
+        return entered();
+      }
+      down(s, ts, bd, at, axis, b, tb, 1);
+      bidx = static_cast<long>(Bricks::index(b[0], b[1], b[2], bricks->nx, bricks->ny));
+      if (count[bidx] != 0) break;
+    }
+    // Into the voxels of brick b, entered by the crossing (at, axis).
+    down(b, tb, d, at, axis, v, t, 0);
+    idx = v[0] * stride[0] + v[1] * stride[1] + v[2] * stride[2];
   }
 }
 

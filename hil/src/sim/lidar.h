@@ -38,7 +38,8 @@ class Lidar {
   // last visit is its hit when solid. A voxel may be visited by many rays.
   template <typename Visit>
   void cast(const World& w, const Vec3& origin, Visit&& visit) const {
-    for (const Vec3& u : dirs_) dda::cast(w.grid(), w.cells(), World::kSolid, origin, u, cfg_.range, visit);
+    const dda::Caster caster(w.grid(), w.cells(), World::kSolid, origin, cfg_.range);
+    for (const Vec3& u : dirs_) caster.ray(u, visit);
   }
 
   // The scan as a point cloud: hit points (on the hit voxel's entry face) and, for rays that reach

@@ -36,6 +36,18 @@ Mapper::Mapper(const World& world, const LidarConfig& lidar)
   mirror_.assign(g.voxel_count(), 0);
   const std::uint8_t* c = world.cells();
   for (std::size_t i = 0; i < mirror_.size(); ++i) mirror_[i] = c[i] & World::kSolid;
+  constexpr std::uint8_t kFull = 1 << (3 * dda::Bricks::kShift);
+  bricks_.nx = dda::Bricks::over(g.nx), bricks_.ny = dda::Bricks::over(g.ny), bricks_.nz = dda::Bricks::over(g.nz);
+  bricks_.snx = dda::Bricks::over(bricks_.nx), bricks_.sny = dda::Bricks::over(bricks_.ny),
+  bricks_.snz = dda::Bricks::over(bricks_.nz);
+  brick_count_.assign(static_cast<std::size_t>(bricks_.nx) * static_cast<std::size_t>(bricks_.ny) *
+                          static_cast<std::size_t>(bricks_.nz),
+                      kFull);
+  super_count_.assign(static_cast<std::size_t>(bricks_.snx) * static_cast<std::size_t>(bricks_.sny) *
+                          static_cast<std::size_t>(bricks_.snz),
+                      kFull);
+  bricks_.count = brick_count_.data();
+  bricks_.super_count = super_count_.data();
   // OctoMap's key of a coordinate is floor(coord / res) + 2^15; the grid's origin is a multiple of
   // the resolution, so world voxel (x, y, z) has key (x, y, z) + origin / res + 2^15.
   for (int k = 0; k < 3; ++k)
@@ -55,15 +67,18 @@ const ScanStats& Mapper::scan(const Vec3& origin, const Eigen::Matrix3d& attitud
   pending_.clear();
   std::uint8_t* m = mirror_.data();
   std::size_t visited = 0;
+  const dda::Caster caster(g, m, World::kSolid, origin, lidar_.config().range, kKnown, &bricks_);
   for (const Vec3& d : lidar_.directions()) {
-    const Vec3 u = attitude * d;
-    visited += dda::cast(
-        g, m, World::kSolid, origin, u, lidar_.config().range,
-        [&](long idx, bool solid) {  // a voxel not known yet
-          m[idx] |= kKnown;
-          pending_.push_back(static_cast<std::uint32_t>(idx) | (solid ? 0x80000000u : 0u));
-        },
-        kKnown);
+    visited += caster.ray(attitude * d, [&](long idx, bool solid) {  // a voxel not known yet
+      m[idx] |= kKnown;
+      pending_.push_back(static_cast<std::uint32_t>(idx) | (solid ? 0x80000000u : 0u));
+      if (!solid) {  // one voxel fewer to know in its brick; a brick known and free, one fewer in its super brick
+        int x, y, z;
+        g.coords(static_cast<std::uint32_t>(idx), &x, &y, &z);
+        if (--brick_count_[bricks_.brick_of(x, y, z)] == 0)
+          --super_count_[bricks_.super_of(x >> dda::Bricks::kShift, y >> dda::Bricks::kShift, z >> dda::Bricks::kShift)];
+      }
+    });
   }
   last_.rays = lidar_.ray_count();
   last_.voxels_visited = visited;

@@ -82,6 +82,10 @@ class Mapper {
   Lidar lidar_;
   std::unique_ptr<octomap::OcTree> tree_;
   BigBuffer<std::uint8_t> mirror_;
+  // Per 4³ brick, its voxels that are solid or not known yet, and per super brick (4³ bricks), its
+  // bricks not at 0 (64 each at the start): the cast passes over those at 0 (dda::Bricks).
+  BigBuffer<std::uint8_t> brick_count_, super_count_;
+  dda::Bricks bricks_;
   std::vector<std::uint32_t> pending_;  // world index | occupied << 31
   std::vector<std::pair<std::uint64_t, std::uint32_t>> sorted_;  // (Morton code of the key, entry)
   int key_offset_[3] = {0, 0, 0};       // tree key of world voxel (0, 0, 0)
