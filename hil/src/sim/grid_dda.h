@@ -134,6 +134,7 @@ class Caster {
       bstride_[1] = bricks->nx, bstride_[2] = static_cast<long>(bricks->nx) * bricks->ny;
       sstride_[1] = bricks->snx, sstride_[2] = static_cast<long>(bricks->snx) * bricks->sny;
       bidx0_ = static_cast<long>(bricks->brick_of(v0_[0], v0_[1], v0_[2]));
+      sidx0_ = static_cast<long>(bricks->super_of(v0_[0] >> Bricks::kShift, v0_[1] >> Bricks::kShift, v0_[2] >> Bricks::kShift));
     }
   }
 
@@ -154,7 +155,7 @@ class Caster {
   double below_[3], above_[3];  // the origin's distance to its voxel's lower and upper faces, in voxels
   T end_;
   long stride_[3], bstride_[3] = {1, 0, 0}, sstride_[3] = {1, 0, 0};
-  long idx0_ = 0, bidx0_ = 0;
+  long idx0_ = 0, bidx0_ = 0, sidx0_ = 0;
 };
 
 template <typename Visit>
@@ -226,10 +227,23 @@ std::size_t Caster::ray(const Vec3& u, Visit&& visit) const {
   long bidx = bidx0_;
   int b[3], s[3];
   T tb[3], ts[3];
+  long sidx = 0;
+  // The walk starts at the highest level at 0 around the origin (most rays of a scan in explored
+  // space start in a brick or super brick known and free).
+  int level = 0;
+  if (count && count[bidx] == 0) {
+    up(v, t, d, b, tb);
+    sidx = sidx0_;
+    level = 1;
+    if (super_count && super_count[sidx] == 0) {
+      up(b, tb, bd, s, ts);
+      level = 2;
+    }
+  }
   for (;;) {
     // Voxel by voxel, the three crossings in scalars (not an array indexed by the axis: half the
     // time per step).
-    {
+    if (level == 0) {
       int x = v[0], y = v[1], z = v[2];
       T tx = t[0], ty = t[1], tz = t[2];
       bool clear = false;  // entered a brick at count 0
@@ -273,15 +287,17 @@ std::size_t Caster::ray(const Vec3& u, Visit&& visit) const {
       t[0] = tx, t[1] = ty, t[2] = tz;
       if (!clear) return entered();
     }
-    up(v, t, d, b, tb);
-    long sidx = static_cast<long>(bricks->super_of(b[0], b[1], b[2]));
+    if (level == 0) {
+      up(v, t, d, b, tb);
+      sidx = static_cast<long>(bricks->super_of(b[0], b[1], b[2]));
+    }
     int axis = -1;
     T at = 0;
     for (;;) {
       // Brick by brick (in scalars, as the voxel walk), until a brick not at 0, a super brick at
       // 0, or the range.
-      bool super_clear = false;
-      {
+      bool super_clear = level == 2;
+      if (level != 2) {
         T tbx = tb[0], tby = tb[1], tbz = tb[2];
         int bx = b[0], by = b[1], bz = b[2];
         for (;;) {
@@ -324,13 +340,16 @@ std::size_t Caster::ray(const Vec3& u, Visit&& visit) const {
         b[0] = bx, b[1] = by, b[2] = bz;
         tb[0] = tbx, tb[1] = tby, tb[2] = tbz;
       }
-      if (at > end) {  // the range ends in this brick: where the voxel walk would have stopped
-        down(b, tb, d, end, -1, v, t, 0);
-        return entered();
+      if (level != 2) {
+        if (at > end) {  // the range ends in this brick: where the voxel walk would have stopped
+          down(b, tb, d, end, -1, v, t, 0);
+          return entered();
+        }
+        if (!super_clear) break;  // into the voxels of brick b
+        up(b, tb, bd, s, ts);
       }
-      if (!super_clear) break;  // into the voxels of brick b
+      level = 1;
       // Super brick by super brick, until one not at 0 or the range.
-      up(b, tb, bd, s, ts);
       for (;;) {
         const bool x_first = ts[0] < ts[1];
         const T m = x_first ? ts[0] : ts[1];
@@ -354,6 +373,7 @@ std::size_t Caster::ray(const Vec3& u, Visit&& visit) const {
     // Into the voxels of brick b, entered by the crossing (at, axis).
     down(b, tb, d, at, axis, v, t, 0);
     idx = v[0] * stride[0] + v[1] * stride[1] + v[2] * stride[2];
+    level = 0;
   }
 }
 
