@@ -1,7 +1,8 @@
 // 3D DDA (Amanatides & Woo) over a planner::GridGeometry, the planner's own walk
 // (planner/grid_walk.h): the voxels a segment crosses, in order, each stepping to a face
-// neighbour; and a ray cast over a dense byte grid. Used by the truth's collision views, the LiDAR
-// and the observability analysis. Header-only, no heap.
+// neighbour; and the LiDAR's ray cast over a dense byte grid (fixed-point crossing times, passing
+// over bricks known and free). Used by the truth's collision views, the LiDAR and the
+// observability analysis. Header-only, no heap.
 #pragma once
 
 #include <cmath>
@@ -111,9 +112,11 @@ struct Bricks {
 // sixteenth a super brick face. So with `bricks` the walk can step brick by brick (or super brick
 // by super brick) over those at count 0 and come back down to the voxels, in the state the
 // voxel-by-voxel walk reaches, to the bit: the visits and the return value are the same as
-// without `bricks` (tested). Ties go to z, then y, then x. Time: O(range / resolution) voxel
-// steps without bricks; with them, one step per brick or super brick passed over, and a few
-// dozen operations to go up or down a level.
+// without `bricks` (tested), provided a brick at 0 holds only voxels with a `quiet_mask` bit and
+// no solid one (as the mapper's counts guarantee). Ties go to z, then y, then x. Time:
+// O(range / resolution) voxel steps without bricks; with them, one step per brick or super brick
+// passed over, and a few dozen operations to go up or down a level. A Caster holds what the rays
+// of one scan share (the origin); cast() is one ray.
 class Caster {
  public:
   // The rays' common part: the origin's voxel and its place in it, the range, the strides.
