@@ -22,8 +22,8 @@
 // The rays pass over explored space: a count per 4³ brick of its voxels not yet known (or solid),
 // and per super brick (4³ bricks) of its bricks not at 0, let the cast step over a brick or super
 // brick at 0 in one step (dda::Caster), exactly: the same voxels are marked as by a cast voxel by
-// voxel (tested). In a mission most rays start in explored space: about 12 steps a ray instead of
-// 34 (hall-cluttered). Memory: 1 byte per world voxel, 1/64 and 1/4096 of that for the counts,
+// voxel (tested). In a mission most rays start in explored space: about 9 steps a ray instead of
+// 34 voxels (hall-cluttered). Memory: 1 byte per world voxel, 1/64 and 1/4096 of that for the counts,
 // plus the tree.
 #pragma once
 
