@@ -1,5 +1,7 @@
-// LiDAR and OctoMap mapping: a box room scanned is mapped right; the change-detected ingest gives
-// the same planner map as a whole-tree load; the explored fraction; the tree's inner nodes.
+// LiDAR and OctoMap mapping: the cast passing over bricks known and free is the voxel walk, and
+// the voxel walk crosses what the ray crosses; a box room scanned is mapped right, and the mapper
+// with its brick counts marks what a voxel walk marks; the change-detected ingest gives the same
+// planner map as a whole-tree load; the explored fraction; the tree's inner nodes.
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
