@@ -226,6 +226,18 @@ std::size_t Caster::ray(const Vec3& u, Visit&& visit) const {
       c[k] = dir[k] > 0 ? (cu[k] << kS) + kM - pending : (cu[k] << kS) + pending;
     }
   };
+  // One cell along axis k at a level (the voxels, or the bricks): its coordinate c, index i and
+  // next crossing tk move on; true if that entered a new cell of the level above (every fourth)
+  // whose count is 0.
+  auto advance = [&](int k, int& c, long& i, T& tk, const long* steps, const T* deltas, long& up_i,
+                     const long* up_steps, const std::uint8_t* up_count) {
+    c += dir[k];
+    i += steps[k];
+    tk += deltas[k];
+    if ((c & kM) != first[k] || !up_count) return false;
+    up_i += up_steps[k];
+    return up_count[up_i] == 0;
+  };
   long idx = idx0_;
   long bidx = bidx0_;
   int b[3], s[3];
@@ -260,29 +272,11 @@ std::size_t Caster::ray(const Vec3& u, Visit&& visit) const {
         const bool z_first = tz <= m;
         if ((z_first ? tz : m) > end) break;
         if (z_first) {
-          z += dir[2];
-          idx += step[2];
-          tz += d[2];
-          if ((z & kM) == first[2] && count) {
-            bidx += bstep[2];
-            clear = count[bidx] == 0;
-          }
+          clear = advance(2, z, idx, tz, step, d, bidx, bstep, count);
         } else if (x_first) {
-          x += dir[0];
-          idx += step[0];
-          tx += d[0];
-          if ((x & kM) == first[0] && count) {
-            bidx += bstep[0];
-            clear = count[bidx] == 0;
-          }
+          clear = advance(0, x, idx, tx, step, d, bidx, bstep, count);
         } else {
-          y += dir[1];
-          idx += step[1];
-          ty += d[1];
-          if ((y & kM) == first[1] && count) {
-            bidx += bstep[1];
-            clear = count[bidx] == 0;
-          }
+          clear = advance(1, y, idx, ty, step, d, bidx, bstep, count);
         }
         if (clear) break;
       }
@@ -310,33 +304,15 @@ std::size_t Caster::ray(const Vec3& u, Visit&& visit) const {
           if (z_first) {
             axis = 2, at = tbz;
             if (at > end) break;
-            bz += dir[2];
-            bidx += bstep[2];
-            tbz += bd[2];
-            if ((bz & kM) == first[2] && super_count) {
-              sidx += sstep[2];
-              super_clear = super_count[sidx] == 0;
-            }
+            super_clear = advance(2, bz, bidx, tbz, bstep, bd, sidx, sstep, super_count);
           } else if (x_first) {
             axis = 0, at = tbx;
             if (at > end) break;
-            bx += dir[0];
-            bidx += bstep[0];
-            tbx += bd[0];
-            if ((bx & kM) == first[0] && super_count) {
-              sidx += sstep[0];
-              super_clear = super_count[sidx] == 0;
-            }
+            super_clear = advance(0, bx, bidx, tbx, bstep, bd, sidx, sstep, super_count);
           } else {
             axis = 1, at = tby;
             if (at > end) break;
-            by += dir[1];
-            bidx += bstep[1];
-            tby += bd[1];
-            if ((by & kM) == first[1] && super_count) {
-              sidx += sstep[1];
-              super_clear = super_count[sidx] == 0;
-            }
+            super_clear = advance(1, by, bidx, tby, bstep, bd, sidx, sstep, super_count);
           }
           if (super_clear || count[bidx] != 0) break;
         }
