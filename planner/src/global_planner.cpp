@@ -113,10 +113,9 @@ bool GlobalPlanner::idle(const Vec3& drone, bool map_changed) const {
   return true;
 }
 
-void GlobalPlanner::hold_goal(int n, std::span<const Cluster> clusters, const TspWarmStart& warm,
-                              const TspBudget& budget) {
-  if (config_.goal_hysteresis <= 0.0 || prev_goal_id_ < 0) return;
-  int g = 2;  // the last goal's node, if it is still in the tour
+int GlobalPlanner::last_goal_node(int n, std::span<const Cluster> clusters) const {
+  if (prev_goal_id_ < 0) return n;
+  int g = 2;  // the last goal's node, if it is still in the set
   while (g < n && node_id_[static_cast<std::size_t>(g)] != prev_goal_id_) ++g;
   if (g >= n && config_.goal_hold_radius > 0.0) {
     // Else the viewpoint nearest to where the last goal was, within goal_hold_radius: the same
@@ -131,6 +130,13 @@ void GlobalPlanner::hold_goal(int n, std::span<const Cluster> clusters, const Ts
       }
     }
   }
+  return g;
+}
+
+void GlobalPlanner::hold_goal(int n, std::span<const Cluster> clusters, const TspWarmStart& warm,
+                              const TspBudget& budget) {
+  if (config_.goal_hysteresis <= 0.0 || prev_goal_id_ < 0) return;
+  const int g = last_goal_node(n, clusters);
   if (g >= n) goal_switches_ = 0;  // reached and cleared, or set aside: a fresh choice
   // The margin doubles with every switch away from a goal still in the tour (up to 2^5): the
   // local planner's detours for the tether are not in the estimates, so the drone can fly a
@@ -325,7 +331,9 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
     // kNearest, kBiggest (and the fallback if the TSP refused its input): one goal, then home.
     float best = kUnreachable;
     std::uint32_t biggest = 0;
-    for (int i = 2; i < n; ++i) {
+    const int held = config_.selection == GoalSelection::kBiggest && config_.greedy_hold ? last_goal_node(n, clusters) : n;
+    if (held < n) goal_node = held;
+    for (int i = 2; i < n && held >= n; ++i) {
       const Cluster& c = clusters[static_cast<std::size_t>(node_cluster_[static_cast<std::size_t>(i)])];
       if (config_.selection == GoalSelection::kBiggest) {
         if (c.count > biggest) {

@@ -350,3 +350,47 @@ TEST(GlobalPlanner, TheGoalIsHeldByPlaceWhenItsClusterIsCutAfresh) {
   EXPECT_GT(held_place, held_id);
   EXPECT_LT(moves_place, moves_id);
 }
+
+// kBiggest flies to its pick before it picks again (GlobalConfig::greedy_hold). A closed, known
+// cave with a small hole to the unknown: the goal is there. Then a larger hole opens: with the
+// hold the goal stays at the small one; without it, it moves to the new largest cluster.
+TEST(GlobalPlanner, BiggestKeepsItsGoalWhileItIsThere) {
+  for (const bool hold : {true, false}) {
+    MapFixture f(tape::test::box_limits(12, 12, 6, 0.25, 0.5));
+    f.fill(Vec3(0, 0, 0), Vec3(12, 12, 6), Occupancy::kOccupied);
+    f.fill(Vec3(1, 1, 1), Vec3(11, 11, 5), Occupancy::kFree);
+    f.fill(Vec3(11, 2, 2), Vec3(12, 3, 3), Occupancy::kUnknown);  // the small hole
+    Global g;
+    const Vec3 home(2, 6, 3), drone(6, 6, 3);
+    GlobalConfig c;
+    c.selection = GoalSelection::kBiggest;
+    c.greedy_hold = hold;
+    g.gp.reset(home, {});
+    g.gp.set_config(c);
+    fly(g.gp, f.map, home, drone);
+    const GlobalOutput first = g.gp.cycle(f.map, drone, {}, 0);
+    ASSERT_TRUE(first.have_goal);
+    EXPECT_LT(first.goal.y(), 4.0) << "at the small hole";
+    f.fill(Vec3(11, 6, 1.5), Vec3(12, 9, 4.5), Occupancy::kUnknown);  // the large one
+    const Vec3 moved(7, 6, 3);  // a moved drone, else the cycle is idle (GlobalConfig::idle_move)
+    fly(g.gp, f.map, drone, moved);
+    const GlobalOutput last = g.gp.cycle(f.map, moved, {}, 0);
+    ASSERT_TRUE(last.have_goal);
+    std::uint32_t largest = 0, small = 0;
+    for (const Cluster& cl : g.gp.frontiers().clusters()) {
+      if (!cl.has_viewpoint) continue;
+      largest = std::max(largest, cl.count);
+      if (cl.viewpoint.y() < 4.0) small = std::max(small, cl.count);
+    }
+    ASSERT_GT(small, 0u);
+    ASSERT_GT(largest, 2 * small) << "the new hole is the largest cluster";
+    const std::uint32_t goal_count = g.gp.frontiers().clusters()[static_cast<std::size_t>(last.goal_cluster)].count;
+    if (hold) {
+      EXPECT_LT(last.goal.y(), 4.0) << "held at the small hole";
+      EXPECT_EQ(goal_count, small);
+    } else {
+      EXPECT_GT(last.goal.y(), 5.0) << "moved to the large hole";
+      EXPECT_EQ(goal_count, largest);
+    }
+  }
+}

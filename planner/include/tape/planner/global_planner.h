@@ -84,6 +84,11 @@ struct GlobalConfig {
   // stope-large (hil/README.md, stops 26–28). ≤ 0: by identity only.
   double goal_hold_radius = 2.0;
   double goal_hysteresis_share = 0.03;
+  // kBiggest keeps its last goal (found as above) while it is in the set, as a greedy frontier
+  // explorer flies to its pick before it picks again. Without it the largest cluster changes as
+  // the map grows, and the drone turns after each new largest one: hall-cluttered seed 1 flew
+  // 1111 m with it off, 620 m with it on (TSP: 354 m). false: the largest cluster every cycle.
+  bool greedy_hold = true;
 
   // The defaults before the global cycle's speed-up (bench_global --compare measures against it).
   static GlobalConfig legacy() {
@@ -95,6 +100,7 @@ struct GlobalConfig {
     c.goal_hysteresis = 0.0;
     c.goal_hold_radius = 0.0;
     c.goal_hysteresis_share = 0.0;
+    c.greedy_hold = false;
     return c;
   }
 };
@@ -136,6 +142,7 @@ class GlobalPlanner {
   // A new mission from `home`. The filters (entrance frustum, no-go boxes) apply from now on.
   void reset(const Vec3& home, const FrontierFilters& filters);
   void set_config(const GlobalConfig& c) {
+    if (c.selection != config_.selection) prev_goal_id_ = -1;  // a new rule picks afresh
     config_ = c;
     roadmap_.set_check_budget(c.visibility_checks, c.nearest_pairs_first);
     dirty_ = true;  // the next cycle solves again
@@ -177,6 +184,8 @@ class GlobalPlanner {
   bool idle(const Vec3& drone, bool map_changed) const;
   // GlobalConfig::goal_hysteresis: a second solve with the last goal first, kept if not much longer.
   void hold_goal(int n, std::span<const Cluster> clusters, const TspWarmStart& warm, const TspBudget& budget);
+  // The last goal's node (its identity, else GlobalConfig::goal_hold_radius), or n if it is gone.
+  int last_goal_node(int n, std::span<const Cluster> clusters) const;
 
   GlobalLimits limits_{};
   GlobalConfig config_{};
