@@ -63,7 +63,19 @@ std::uint32_t GridSearch::probe(std::uint32_t key) const {
 
 GridSearchResult GridSearch::find(const CollisionSpace& space, const Vec3& start, const Vec3& goal, Path& out,
                                   double los_reach) {
+  return run(space, start, goal, &out, los_reach, limits_.max_visited);
+}
+
+GridSearchResult GridSearch::reaches(const CollisionSpace& space, const Vec3& start, const Vec3& goal,
+                                     std::uint32_t max_visited) {
+  return run(space, start, goal, nullptr, 0.0, std::min(max_visited, limits_.max_visited));
+}
+
+GridSearchResult GridSearch::run(const CollisionSpace& space, const Vec3& start, const Vec3& goal, Path* path,
+                                 double los_reach, std::uint32_t max_visited) {
   GridSearchResult res;
+  Path scratch;  // reaches(): no path wanted (stays empty: no capacity)
+  Path& out = path ? *path : scratch;
   out.clear();
   out.push_back(start);
   const Aabb b = space.bounds();
@@ -137,7 +149,7 @@ GridSearchResult GridSearch::find(const CollisionSpace& space, const Vec3& start
         if ((table_[s].g & kClosed) || table_[s].g <= g) continue;
       } else {
         if (!space.point_free(centre(nk))) continue;
-        if (used_ >= limits_.max_visited) {
+        if (used_ >= max_visited) {
           res.status = GridSearchStatus::kVisitLimit;
           break;
         }
@@ -155,6 +167,10 @@ GridSearchResult GridSearch::find(const CollisionSpace& space, const Vec3& start
   }
   res.visited = used_;
   if (found == kNone) return res;
+  if (!path) {
+    res.status = GridSearchStatus::kOk;
+    return res;
+  }
 
   // Thin the chain goal → start by line of sight, emitting in reverse, then turn it round.
   const auto fail = [&](GridSearchStatus st) {

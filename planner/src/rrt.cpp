@@ -351,7 +351,13 @@ RrtResult RrtRope::plan_path(const CollisionSpace& xi_e, const Vec3& start, cons
     res.grid = true;
     Path raw;
     raw.init(path_a_, limits_.max_path_points);
-    res.grid_result = grid_search_.find(xi_e, start, goal, raw);
+    // The goal's side first, on a small budget (RrtConfig::grid_pocket_cells): a goal sealed in a
+    // pocket is proved so in that many cells, where the search from the start floods all of the
+    // start's side before its limit says nothing. Otherwise the search as it was.
+    const GridSearchResult pocket = cfg.grid_pocket_cells > 0
+                                        ? grid_search_.reaches(xi_e, goal, start, cfg.grid_pocket_cells)
+                                        : GridSearchResult{};
+    res.grid_result = pocket.status == GridSearchStatus::kNoPath ? pocket : grid_search_.find(xi_e, start, goal, raw);
     if (res.grid_result.ok()) res.status = finish(xi_e, raw, out, cfg, res) ? RrtStatus::kOk : RrtStatus::kPathOverflow;
   }
   if (res.status != RrtStatus::kOk) {

@@ -415,6 +415,20 @@ BoxWorld slit_world() {
   return w;
 }
 
+// The goal sealed in a hollow box (13 × 13 × 8 free cells inside), in a world small enough to
+// flood (40 × 40 × 20 cells of the space's resolution).
+BoxWorld hollow_box_world() {
+  BoxWorld w(Aabb{Vec3::Zero(), Vec3(4, 4, 2)}, 0.1);
+  w.set_solid_outside(true);
+  w.add_box(Vec3(2, 2, 0.5), Vec3(3.5, 3.5, 0.6));
+  w.add_box(Vec3(2, 2, 1.4), Vec3(3.5, 3.5, 1.5));
+  w.add_box(Vec3(2, 2, 0.5), Vec3(2.1, 3.5, 1.5));
+  w.add_box(Vec3(3.4, 2, 0.5), Vec3(3.5, 3.5, 1.5));
+  w.add_box(Vec3(2, 2, 0.5), Vec3(3.5, 2.1, 1.5));
+  w.add_box(Vec3(2, 3.4, 0.5), Vec3(3.5, 3.5, 1.5));
+  return w;
+}
+
 struct OwnedGridSearch {
   rt::MemoryBlock block;
   planner::GridSearch search;
@@ -485,15 +499,7 @@ TEST(GridSearch, OpenSpaceIsOneChordAndDeterministic) {
 }
 
 TEST(GridSearch, DefinedFailures) {
-  // The goal sealed in a hollow box, in a world small enough to flood (40 × 40 × 20 cells).
-  BoxWorld w(Aabb{Vec3::Zero(), Vec3(4, 4, 2)}, 0.1);  // (cells of the space's resolution)
-  w.set_solid_outside(true);
-  w.add_box(Vec3(2, 2, 0.5), Vec3(3.5, 3.5, 0.6));
-  w.add_box(Vec3(2, 2, 1.4), Vec3(3.5, 3.5, 1.5));
-  w.add_box(Vec3(2, 2, 0.5), Vec3(2.1, 3.5, 1.5));
-  w.add_box(Vec3(3.4, 2, 0.5), Vec3(3.5, 3.5, 1.5));
-  w.add_box(Vec3(2, 2, 0.5), Vec3(3.5, 2.1, 1.5));
-  w.add_box(Vec3(2, 3.4, 0.5), Vec3(3.5, 3.5, 1.5));
+  const BoxWorld w = hollow_box_world();
   const Vec3 out_side(0.5, 0.5, 1), in_side(2.75, 2.75, 1);
   OwnedGridSearch g;
   InlinePath<64> out;
@@ -518,6 +524,57 @@ TEST(GridSearch, DefinedFailures) {
   EXPECT_EQ(res.status, planner::GridSearchStatus::kPathOverflow);
   ASSERT_EQ(two.size(), 1u);
   EXPECT_TRUE(g.search.find(s, Vec3(2, 2, 3), Vec3(18, 3, 1), out).ok());
+}
+
+// reaches(): the same search without a path, on a budget of its own. From inside a sealed pocket
+// it runs dry within the pocket's cells (proof: not joined); from outside, the budget runs out.
+TEST(GridSearch, ReachesProvesASealedPocketFromItsSide) {
+  BoxWorld w = hollow_box_world();
+  const Vec3 out_side(0.5, 0.5, 1), in_side(2.75, 2.75, 1);
+  OwnedGridSearch g;
+  planner::GridSearchResult res = g.search.reaches(w, in_side, out_side, 4000);
+  EXPECT_EQ(res.status, planner::GridSearchStatus::kNoPath);
+  EXPECT_EQ(res.visited, 13u * 13u * 8u) << "the pocket's cells, and no more";
+  res = g.search.reaches(w, out_side, in_side, 4000);
+  EXPECT_EQ(res.status, planner::GridSearchStatus::kVisitLimit);
+  EXPECT_EQ(res.visited, 4000u);
+  res = g.search.reaches(w, out_side, Vec3(3.8, 1, 1.5), 4000);
+  EXPECT_TRUE(res.ok()) << planner::to_string(res.status);
+  EXPECT_LT(res.visited, 4000u);
+  InlinePath<64> out;
+  EXPECT_TRUE(g.search.find(w, out_side, Vec3(3.8, 1, 1.5), out).ok()) << "find after reaches";
+  EXPECT_EQ(out.back(), Vec3(3.8, 1, 1.5));
+}
+
+// RRT-Rope's fallback towards a goal sealed in a pocket: the same answer (no path) with the
+// search from the goal's side first (RrtConfig::grid_pocket_cells), without the flood of the
+// start's side.
+TEST(Rrt, ASealedGoalIsProvedUnreachableFromItsSide) {
+  const BoxWorld w = hollow_box_world();
+  const Vec3 out_side(0.5, 0.5, 1), in_side(2.75, 2.75, 1);
+  test::OwnedRrt r;
+  RrtConfig cfg;
+  cfg.max_iterations = 200;
+  InlinePath<1024> out;
+  rt::Rng g1(1);
+  cfg.grid_pocket_cells = 2048;
+  const planner::RrtResult pocket = r->plan_path(w, out_side, in_side, g1, out, cfg);
+  rt::Rng g2(1);
+  cfg.grid_pocket_cells = 0;
+  const planner::RrtResult flood = r->plan_path(w, out_side, in_side, g2, out, cfg);
+  for (const planner::RrtResult* res : {&pocket, &flood}) {
+    EXPECT_FALSE(res->ok());
+    EXPECT_TRUE(res->grid);
+    EXPECT_EQ(res->grid_result.status, planner::GridSearchStatus::kNoPath);
+  }
+  EXPECT_EQ(pocket.iterations, flood.iterations) << "the trees did the same";
+  EXPECT_LE(pocket.grid_result.visited, 2048u);
+  EXPECT_GT(flood.grid_result.visited, 10000u);
+  ASSERT_EQ(out.size(), 1u);
+  // A reachable goal past a small budget: the search from the start finds it as before.
+  rt::Rng g3(1);
+  cfg.grid_pocket_cells = 16;
+  EXPECT_TRUE(r->plan_path(slit_world(), Vec3(2, 2, 3), Vec3(18, 3, 1), g3, out, cfg).ok());
 }
 
 // A cavity is mostly rock: samples drawn until one is free (RrtConfig::free_sample_tries) waste

@@ -73,6 +73,10 @@ class GridSearch {
   // Time and memory: see above.
   GridSearchResult find(const CollisionSpace& space, const Vec3& start, const Vec3& goal, Path& out,
                         double los_reach = 8.0);
+  // The same search without the path, with at most max_visited cells (≤ the limit): kOk if goal
+  // is reached, kNoPath if start's side ran dry first (the two are not joined), kVisitLimit if
+  // the budget did. Time: O(max_visited) expansions at most, no thinning.
+  GridSearchResult reaches(const CollisionSpace& space, const Vec3& start, const Vec3& goal, std::uint32_t max_visited);
 
  private:
   struct Entry {
@@ -95,6 +99,9 @@ class GridSearch {
   static constexpr std::uint32_t kWeight = 2;  // of the heuristic (see above)
   static constexpr std::uint32_t kClosed = 0x80000000u;
 
+  // find() (path != nullptr, thinned into it) and reaches() (path == nullptr).
+  GridSearchResult run(const CollisionSpace& space, const Vec3& start, const Vec3& goal, Path* path,
+                       double los_reach, std::uint32_t max_visited);
   // The slot holding `key` in this query, or the free slot where it would go.
   std::uint32_t probe(std::uint32_t key) const;
 

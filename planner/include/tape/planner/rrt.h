@@ -20,7 +20,8 @@
 //  - fallback (grid_fallback): when the trees do not connect within max_iterations or
 //    max_nodes, a bounded A* over the voxels of xi_e (grid_search.h) looks for the path sampling
 //    missed, in thin sheets of Ξ^E beside frontiers; its path gets the same rope shortcut. Counted
-//    in RrtResult::grid (and grid_status when it fails too).
+//    in RrtResult::grid (and grid_status when it fails too). A short search from the goal's side
+//    comes first (grid_pocket_cells): it proves a goal sealed in a pocket unreachable cheaply.
 // Bounds: max_iterations iterations, max_nodes nodes over both trees, the grid search's
 // max_visited cells, the rope shortcut's own bound. Failure is reported (RrtStatus), never a
 // crash; `out` then holds just the start.
@@ -56,6 +57,13 @@ struct RrtConfig {
   bool straight_first = true;  // try start→goal before growing trees
   bool shortcut = true;        // apply the rope shortcut (false: raw RRT-Connect path)
   bool grid_fallback = true;   // A* over the voxels when the trees do not connect
+  // … after a search from the goal towards the start on this many cells (0: none): if the goal's
+  // side runs dry first, the two are not joined, and the fallback answers kNoPath without
+  // flooding the start's side to its limit. stope-narrow seed 1: five goals in sealed pockets of
+  // 1–50 cells, each a 66–70 ms local cycle of two floods of 131072 cells (T_G and τ2), now 9 ms.
+  // Small, as it is spent in vain when the goal is reachable (fallbacks that found a path: the
+  // goal's side held 460–1250 cells before meeting the start).
+  std::uint32_t grid_pocket_cells = 256;
   RopeConfig rope;
 };
 
