@@ -90,6 +90,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   g.incremental_clusters = config.incremental_clusters;
   g.goal_hold_radius = config.goal_hold_radius;
   g.goal_hysteresis_share = config.goal_hysteresis_share;
+  g.greedy_hold = config.greedy_hold;
   global_.set_config(g);
   global_.reset(home, config.filters);
   LocalConfig lc = local_.config();
@@ -101,6 +102,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   lc.l_max = config.l_max;
   lc.retrace_home = config.retrace_home;
   lc.tight_chords = config.tight_chords;
+  lc.rrt.grid_pocket_cells = config.grid_pocket_cells;
   local_.set_config(lc);
   tether_.reset(home);
   rth_tracking_ = rth_given_up_ = false;

@@ -91,6 +91,8 @@ struct ExplorerConfig {
   double goal_hysteresis_share = GlobalConfig{}.goal_hysteresis_share;  // GlobalConfig's
   bool retrace_home = true;          // LocalConfig::retrace_home
   bool tight_chords = LocalConfig{}.tight_chords;  // LocalConfig's
+  bool greedy_hold = GlobalConfig{}.greedy_hold;                        // GlobalConfig's
+  std::uint32_t grid_pocket_cells = RrtConfig{}.grid_pocket_cells;      // LocalConfig::rrt's
   // A mission that comes home with nothing left to explore, while goals were set aside this
   // sortie because every path there needed more than l_max (the tether was wound round the
   // clutter) though a path from home needs less (LocalPlan::from_home_length), goes out again
