@@ -60,7 +60,8 @@ struct RrtConfig {
   // … after a search from the goal towards the start on this many cells (0: none): if the goal's
   // side runs dry first, the two are not joined, and the fallback answers kNoPath without
   // flooding the start's side to its limit. stope-narrow seed 1: five goals in sealed pockets of
-  // 1–50 cells, each a 66–70 ms local cycle of two floods of 131072 cells (T_G and τ2), now 9 ms.
+  // 1–50 cells, each a 66–70 ms local cycle of two floods of 131072 cells (T_G and τ2); with the
+  // search from the goal's side the mission's slowest local cycle is 6.3 ms, the flight the same.
   // Small, as it is spent in vain when the goal is reachable (fallbacks that found a path: the
   // goal's side held 460–1250 cells before meeting the start).
   std::uint32_t grid_pocket_cells = 256;
