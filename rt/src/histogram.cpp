@@ -113,7 +113,6 @@ void TaskStats::reset() {
   skipped_ = 0;
   lateness_.reset();
   runtime_.reset();
-  cpu_.reset();
   for (auto& p : phases_) p.reset();
 }
 
@@ -129,10 +128,6 @@ void TaskStats::write_json(JsonWriter& w) const {
   lateness_.write_json(w);
   w.key("runtime");
   runtime_.write_json(w);
-  if (cpu_.count() > 0) {
-    w.key("cpu");
-    cpu_.write_json(w);
-  }
   w.key("phases").begin_object();
   for (int i = 0; i < phase_count_; ++i) {
     w.key(phase_names_[i]);

@@ -186,11 +186,10 @@ Nanos LockstepRunner::step() {
   // Table order among tasks released at the same instant: deterministic.
   for (Task& t : tasks_) {
     if (t.next != t0) continue;
-    const Nanos a = monotonic_now(), ca = thread_cpu_now();  // the CPU span inside the wall one
+    const Nanos a = monotonic_now();
     t.fn(t.user, Tick{t.cycle, t0, t0});
-    const Nanos cb = thread_cpu_now(), b = monotonic_now();
+    const Nanos b = monotonic_now();
     t.stats.record_cycle(0, b - a);
-    t.stats.record_cpu(cb - ca);
     ++t.cycle;
     t.next += t.spec.period;
   }

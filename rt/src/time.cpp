@@ -8,12 +8,6 @@ Nanos monotonic_now() {
   return static_cast<Nanos>(ts.tv_sec) * kSecond + ts.tv_nsec;
 }
 
-Nanos thread_cpu_now() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<Nanos>(ts.tv_sec) * kSecond + ts.tv_nsec;
-}
-
 timespec to_timespec(Nanos t) {
   timespec ts{};
   ts.tv_sec = static_cast<time_t>(t / kSecond);

@@ -54,35 +54,6 @@ TEST(LockstepRunner, DeterministicAndAllocationFree) {
   for (std::size_t i = 0; i < l1.calls.size(); ++i) EXPECT_EQ(l1.calls[i], l2.calls[i]);
 }
 
-// The lock-step runner records each cycle's wall time and its thread CPU time: a task that
-// sleeps is long on the wall and short on the CPU; one that spins is as long on both.
-namespace {
-void sleep_task(void*, const Tick&) {
-  const timespec ts = to_timespec(5 * kMillisecond);
-  nanosleep(&ts, nullptr);
-}
-void spin_task(void*, const Tick&) {
-  const Nanos until = thread_cpu_now() + 2 * kMillisecond;
-  while (thread_cpu_now() < until) {
-  }
-}
-}  // namespace
-
-TEST(LockstepRunner, RecordsWallAndThreadCpuTime) {
-  LockstepRunner r;
-  ASSERT_TRUE(r.add({"sleep", 10 * kMillisecond, 0, 1, -1, 0, 0}, sleep_task, nullptr));
-  ASSERT_TRUE(r.add({"spin", 10 * kMillisecond, 0, 1, -1, 0, 0}, spin_task, nullptr));
-  r.run_until(30 * kMillisecond);
-  const TaskStats& sleeper = r.stats(0);
-  const TaskStats& spinner = r.stats(1);
-  ASSERT_EQ(sleeper.cpu().count(), sleeper.cycles());
-  ASSERT_EQ(spinner.cpu().count(), 4u);
-  EXPECT_GE(sleeper.runtime().min(), 5 * kMillisecond);
-  EXPECT_LT(sleeper.cpu().max(), kMillisecond) << "asleep: no CPU";
-  EXPECT_GE(spinner.cpu().min(), 2 * kMillisecond);
-  EXPECT_GE(spinner.runtime().min(), spinner.cpu().min()) << "the wall clock counts the CPU time too";
-}
-
 TEST(LockstepRunner, RejectsInvalidSpecs) {
   LockstepRunner r;
   Log log;

@@ -45,8 +45,6 @@ CycleFigures figures(const rt::TaskStats& s) {
   f.p50_us = static_cast<double>(s.runtime().percentile(0.5)) / 1e3;
   f.p99_us = static_cast<double>(s.runtime().percentile(0.99)) / 1e3;
   f.max_us = static_cast<double>(s.runtime().max()) / 1e3;
-  f.cpu_p99_us = static_cast<double>(s.cpu().percentile(0.99)) / 1e3;
-  f.cpu_max_us = static_cast<double>(s.cpu().max()) / 1e3;
   return f;
 }
 

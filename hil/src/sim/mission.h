@@ -78,8 +78,7 @@ std::string check_config(const MissionConfig& c);
 
 struct CycleFigures {
   std::uint64_t count = 0;
-  double p50_us = 0, p99_us = 0, max_us = 0;  // wall time of each cycle
-  double cpu_p99_us = 0, cpu_max_us = 0;      // its thread CPU time (no time preempted)
+  double p50_us = 0, p99_us = 0, max_us = 0;
 };
 
 struct MissionResult {

@@ -17,8 +17,7 @@ namespace tape::hil {
 namespace {
 
 nlohmann::json cycles_json(const CycleFigures& f) {
-  return {{"count", f.count},           {"p50_us", f.p50_us},           {"p99_us", f.p99_us},
-          {"max_us", f.max_us},         {"cpu_p99_us", f.cpu_p99_us},   {"cpu_max_us", f.cpu_max_us}};
+  return {{"count", f.count}, {"p50_us", f.p50_us}, {"p99_us", f.p99_us}, {"max_us", f.max_us}};
 }
 
 std::string temp_name(const std::string& path) { return path + ".tmp-" + std::to_string(getpid()); }
@@ -97,10 +96,10 @@ void print_summary(std::FILE* out, const MissionResult& r) {
                r.l_max_m, r.max_tether_m <= r.l_max_m ? "within" : "EXCEEDED", r.final_tether_m);
   std::fprintf(out, "%-26s max %.1f m, final %.2f m, up to %u contact points\n", "tether (planner model)",
                r.model_max_tether_m, r.model_final_tether_m, r.contact_points_max);
-  for (const auto& [name, f] : {std::pair<const char*, const CycleFigures&>{"global cycle", r.global},
-                                 std::pair<const char*, const CycleFigures&>{"local cycle", r.local}})
-    std::fprintf(out, "%-26s %llu cycles, p50 %.0f us, p99 %.0f us, max %.0f us (CPU: p99 %.0f us, max %.0f us)\n",
-                 name, static_cast<unsigned long long>(f.count), f.p50_us, f.p99_us, f.max_us, f.cpu_p99_us, f.cpu_max_us);
+  std::fprintf(out, "%-26s %llu cycles, p50 %.0f us, p99 %.0f us, max %.0f us\n", "global cycle",
+               static_cast<unsigned long long>(r.global.count), r.global.p50_us, r.global.p99_us, r.global.max_us);
+  std::fprintf(out, "%-26s %llu cycles, p50 %.0f us, p99 %.0f us, max %.0f us\n", "local cycle",
+               static_cast<unsigned long long>(r.local.count), r.local.p50_us, r.local.p99_us, r.local.max_us);
   std::fprintf(out, "%-26s %llu replans;", "local planner", static_cast<unsigned long long>(r.diagnostics.replans));
   for (int o = 0; o < planner::kPathOptions; ++o)
     std::fprintf(out, " %s %llu", planner::to_string(static_cast<planner::PathOption>(o)),

@@ -379,9 +379,8 @@ const char* const kKnownColumns[] = {
     "timed_out", "end_state", "return_reason", "distance_m", "max_tether_m", "final_tether_m", "l_max_m",
     "resolution_m", "within_l_max", "model_max_tether_m", "model_final_tether_m", "explored_fraction", "mission_time_s",
     "contact_points_max", "cycles.global.count", "cycles.global.p50_us", "cycles.global.p99_us",
-    "cycles.global.max_us", "cycles.global.cpu_p99_us", "cycles.global.cpu_max_us", "cycles.local.count",
-    "cycles.local.p50_us", "cycles.local.p99_us", "cycles.local.max_us", "cycles.local.cpu_p99_us",
-    "cycles.local.cpu_max_us", "planner_memory_bytes", "heap_allocations_after_init", "cpu_s", "worker_cpu_s",
+    "cycles.global.max_us", "cycles.local.count", "cycles.local.p50_us", "cycles.local.p99_us",
+    "cycles.local.max_us", "planner_memory_bytes", "heap_allocations_after_init", "cpu_s", "worker_cpu_s",
     "worker_wall_s", "worker_max_rss_mib", "scans", "replans", "plan_failures", "retrace_fallbacks",
     "goals_set_aside", "goals_not_cleared", "goals_beyond_tether", "goals_unreachable", "way_home_overflows", "tight_retraces", "sorties",
     "predictions.run", "predictions.shared", "predictions.pruned"};

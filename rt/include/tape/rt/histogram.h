@@ -4,9 +4,7 @@
 // the bucket that holds them (never optimistic), clamped to the exact max.
 //
 // TaskStats adds what a periodic task needs: start lateness, run time, deadline misses, releases
-// skipped after an overrun, and up to kMaxPhases named phases with their own run-time histogram;
-// and, where the runner measures it (the lock-step runner), the thread CPU time of each cycle,
-// which leaves out the time the thread was preempted on a shared machine.
+// skipped after an overrun, and up to kMaxPhases named phases with their own run-time histogram.
 //
 // Time: record() O(1) (a count-leading-zeros and an increment); percentile() O(buckets).
 // Memory: LatencyHistogram ~10 kB; TaskStats ~(2 + kMaxPhases) histograms.
@@ -70,7 +68,6 @@ class TaskStats {
     if (phase >= 0 && phase < phase_count_) phases_[phase].record(runtime);
   }
   void record_skipped(std::uint64_t n) { skipped_ += n; }
-  void record_cpu(Nanos cpu) { cpu_.record(cpu); }
   void reset();
 
   const char* name() const { return name_; }
@@ -81,7 +78,6 @@ class TaskStats {
   std::uint64_t skipped_releases() const { return skipped_; }
   const LatencyHistogram& lateness() const { return lateness_; }
   const LatencyHistogram& runtime() const { return runtime_; }
-  const LatencyHistogram& cpu() const { return cpu_; }  // empty unless the runner records it
   int phase_count() const { return phase_count_; }
   const char* phase_name(int i) const { return phase_names_[i]; }
   const LatencyHistogram& phase(int i) const { return phases_[i]; }
@@ -96,7 +92,6 @@ class TaskStats {
   std::uint64_t skipped_ = 0;
   LatencyHistogram lateness_;
   LatencyHistogram runtime_;
-  LatencyHistogram cpu_;
   int phase_count_ = 0;
   const char* phase_names_[kMaxPhases]{};
   LatencyHistogram phases_[kMaxPhases];

@@ -18,8 +18,6 @@ constexpr Nanos from_seconds(double s) { return static_cast<Nanos>(s * 1e9); }
 
 // CLOCK_MONOTONIC, for the runners and for measurement only.
 Nanos monotonic_now();
-// CLOCK_THREAD_CPUTIME_ID: the calling thread's CPU time (measurement only; a system call).
-Nanos thread_cpu_now();
 timespec to_timespec(Nanos t);
 
 // The simulated clock of lock-step runs: time moves only when the runner moves it.
