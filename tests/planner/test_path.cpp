@@ -548,11 +548,16 @@ TEST(GridSearch, ReachesProvesASealedPocketFromItsSide) {
 
 // RRT-Rope's fallback towards a goal sealed in a pocket: the same answer (no path) with the
 // search from the goal's side first (RrtConfig::grid_pocket_cells), without the flood of the
-// start's side.
+// start's side. And with a grid search too small to flood the outside (as the drone's side of a
+// cavity is for the default 131072 cells), only the search from the goal's side proves it: the
+// search from the start alone ends at its limit, which proves nothing.
 TEST(Rrt, ASealedGoalIsProvedUnreachableFromItsSide) {
   const BoxWorld w = hollow_box_world();
   const Vec3 out_side(0.5, 0.5, 1), in_side(2.75, 2.75, 1);
   test::OwnedRrt r;
+  planner::RrtLimits small;
+  small.grid_visited = 8192;  // the outside has ~30000 free cells
+  test::OwnedRrt r_small(small);
   RrtConfig cfg;
   cfg.max_iterations = 200;
   InlinePath<1024> out;
@@ -571,10 +576,24 @@ TEST(Rrt, ASealedGoalIsProvedUnreachableFromItsSide) {
   EXPECT_LE(pocket.grid_result.visited, 2048u);
   EXPECT_GT(flood.grid_result.visited, 10000u);
   ASSERT_EQ(out.size(), 1u);
-  // A reachable goal past a small budget: the search from the start finds it as before.
+  for (const std::uint32_t cells : {2048u, 0u}) {
+    cfg.grid_pocket_cells = cells;
+    rt::Rng g(1);
+    const planner::RrtResult res = r_small->plan_path(w, out_side, in_side, g, out, cfg);
+    EXPECT_FALSE(res.ok());
+    EXPECT_EQ(res.grid_result.status,
+              cells ? planner::GridSearchStatus::kNoPath : planner::GridSearchStatus::kVisitLimit)
+        << cells;
+  }
+  // A reachable goal past a small budget: the trees fail (few iterations), and the search from
+  // the start finds the way as before.
   rt::Rng g3(1);
   cfg.grid_pocket_cells = 16;
-  EXPECT_TRUE(r->plan_path(slit_world(), Vec3(2, 2, 3), Vec3(18, 3, 1), g3, out, cfg).ok());
+  cfg.max_iterations = 20;
+  const planner::RrtResult slit = r->plan_path(slit_world(), Vec3(2, 2, 3), Vec3(18, 3, 1), g3, out, cfg);
+  EXPECT_TRUE(slit.ok());
+  EXPECT_TRUE(slit.grid) << "the grid fallback found it";
+  EXPECT_EQ(slit.grid_result.status, planner::GridSearchStatus::kOk);
 }
 
 // A cavity is mostly rock: samples drawn until one is free (RrtConfig::free_sample_tries) waste

@@ -88,6 +88,9 @@ struct GlobalConfig {
   // explorer flies to its pick before it picks again. Without it the largest cluster changes as
   // the map grows, and the drone turns after each new largest one: hall-cluttered seed 1 flew
   // 1111 m with it off, 620 m with it on (TSP: 354 m). false: the largest cluster every cycle.
+  // No cap on the hold: a pick found by place moves with its viewpoint, so a frontier that keeps
+  // moving is followed until it is cleared or set aside (the explorer's rules), or the mission's
+  // time runs out; none of the study's 32 `biggest` runs timed out.
   bool greedy_hold = true;
 
   // The defaults before the global cycle's speed-up (bench_global --compare measures against it).

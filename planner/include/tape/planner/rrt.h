@@ -22,8 +22,8 @@
 //    missed, in thin sheets of Ξ^E beside frontiers; its path gets the same rope shortcut. Counted
 //    in RrtResult::grid (and grid_status when it fails too). A short search from the goal's side
 //    comes first (grid_pocket_cells): it proves a goal sealed in a pocket unreachable cheaply.
-// Bounds: max_iterations iterations, max_nodes nodes over both trees, the grid search's
-// max_visited cells, the rope shortcut's own bound. Failure is reported (RrtStatus), never a
+// Bounds: max_iterations iterations, max_nodes nodes over both trees, grid_pocket_cells cells
+// from the goal's side and then the grid search's max_visited cells, the rope shortcut's own bound. Failure is reported (RrtStatus), never a
 // crash; `out` then holds just the start.
 // Memory (from the memory plan): max_nodes × 40 B (nodes and per-tree index lists)
 // + grid_cells × 8.25 B (two trees' heads and bits) + 3 × max_path_points × 24 B (about 0.5 MB
