@@ -332,17 +332,20 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
     float best = kUnreachable;
     std::uint32_t biggest = 0;
     const int held = config_.selection == GoalSelection::kBiggest && config_.greedy_hold ? last_goal_node(n, clusters) : n;
-    if (held < n) goal_node = held;
-    for (int i = 2; i < n && held >= n; ++i) {
-      const Cluster& c = clusters[static_cast<std::size_t>(node_cluster_[static_cast<std::size_t>(i)])];
-      if (config_.selection == GoalSelection::kBiggest) {
-        if (c.count > biggest) {
-          biggest = c.count;
+    if (held < n) {
+      goal_node = held;  // GlobalConfig::greedy_hold
+    } else {
+      for (int i = 2; i < n; ++i) {
+        const Cluster& c = clusters[static_cast<std::size_t>(node_cluster_[static_cast<std::size_t>(i)])];
+        if (config_.selection == GoalSelection::kBiggest) {
+          if (c.count > biggest) {
+            biggest = c.count;
+            goal_node = i;
+          }
+        } else if (cost_[kDroneNode * n + i] < best) {
+          best = cost_[kDroneNode * n + i];
           goal_node = i;
         }
-      } else if (cost_[kDroneNode * n + i] < best) {
-        best = cost_[kDroneNode * n + i];
-        goal_node = i;
       }
     }
     order_[0] = kDroneNode;

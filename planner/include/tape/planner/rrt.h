@@ -23,8 +23,8 @@
 //    in RrtResult::grid (and grid_status when it fails too). A short search from the goal's side
 //    comes first (grid_pocket_cells): it proves a goal sealed in a pocket unreachable cheaply.
 // Bounds: max_iterations iterations, max_nodes nodes over both trees, grid_pocket_cells cells
-// from the goal's side and then the grid search's max_visited cells, the rope shortcut's own bound. Failure is reported (RrtStatus), never a
-// crash; `out` then holds just the start.
+// from the goal's side and then the grid search's max_visited cells, the rope shortcut's own
+// bound. Failure is reported (RrtStatus), never a crash; `out` then holds just the start.
 // Memory (from the memory plan): max_nodes × 40 B (nodes and per-tree index lists)
 // + grid_cells × 8.25 B (two trees' heads and bits) + 3 × max_path_points × 24 B (about 0.5 MB
 // with the default limits) + the grid search's (7 MB for its default 131072 cells; 0 cells: none). No allocation after init. Time per iteration: O(1) collision checks per
