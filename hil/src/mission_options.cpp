@@ -62,6 +62,9 @@ void add_mission_options(CLI::App* s, MissionOptions& o) {
   s->add_option("--sorties", m.sorties,
                 "flights out from home at most: another when goals were beyond the wound tether but not from home")
       ->capture_default_str();
+  s->add_option("--tether-reserve", m.tether_reserve,
+                "share of L_MAX the plans keep in reserve (0: the paper's planner, up to L_MAX)")
+      ->capture_default_str();
   s->add_flag("--can", m.can, "fly with the spool and ESCs as DroneCAN emulators on the simulated bus");
   s->add_option("--can-faults", m.can_faults, "CAN faults, e.g. loss=0.3,busoff_at=20,busoff_for=2 (implies --can)");
 }
@@ -90,7 +93,7 @@ std::vector<std::string> mission_arguments(const MissionConfig& c) {
   a.insert(a.end(), {"--l-max", full(c.l_max), "--speed", full(c.speed), "--resolution", full(c.resolution),
                      "--robot-radius", full(c.robot_radius), "--range", full(c.lidar.range), "--lidar-res",
                      full(c.lidar.h_res_deg), "--scan-period", full(c.scan_period), "--max-time", full(c.max_time),
-                     "--sorties", std::to_string(c.sorties)});
+                     "--sorties", std::to_string(c.sorties), "--tether-reserve", full(c.tether_reserve)});
   if (c.can) a.emplace_back("--can");
   if (!c.can_faults.empty()) a.insert(a.end(), {"--can-faults", c.can_faults});
   return a;

@@ -85,7 +85,8 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   map_.reset();  // every voxel unknown again
   GlobalConfig g = global_.config();
   g.selection = traits(config.kind).selection;
-  g.l_max = config.l_max;
+  const double l_plan = plan_limit();
+  g.l_max = l_plan;
   g.max_idle_cycles = config.max_idle_global_cycles;
   g.incremental_clusters = config.incremental_clusters;
   g.goal_hold_radius = config.goal_hold_radius;
@@ -99,13 +100,13 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   lc.k3 = config.k3;
   lc.k4 = config.k4;
   lc.options = traits(config.kind).options;
-  lc.l_max = config.l_max;
+  lc.l_max = l_plan;
   lc.retrace_home = config.retrace_home;
   lc.tight_chords = config.tight_chords;
   lc.rrt.grid_pocket_cells = config.grid_pocket_cells;
   local_.set_config(lc);
   tether_.reset(home);
-  rth_tracking_ = rth_given_up_ = false;
+  rth_tracking_ = rth_given_up_ = on_retrace_ = false;
   rth_vias_.clear();
   last_pos_ = home;
   path_.clear();
@@ -246,6 +247,7 @@ void Explorer::adopt(std::span<const Vec3> p, std::span<const std::uint32_t> tig
 
 void Explorer::retrace_home(const Vec3& pos) {
   ++diag_.retrace_fallbacks;
+  on_retrace_ = true;
   path_.clear();
   tight_.clear();
   path_.push_back(pos);
@@ -360,12 +362,14 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
       path_[path_next_ - 1] = pos;  // (already passed: the rest of the path starts here)
       const std::span<const Vec3> rest(path_.data() + (path_next_ - 1), path_.size() - (path_next_ - 1));
       const OptionScore cur = local_.evaluate(map_, tether_, rest);
-      keep = cur.ok && !local_.ranks_before(best, cur, rth, config_.keep_margin);
+      const bool committed = rth && on_retrace_ && config_.commit_retrace && local_.recovers(cur, rth);
+      keep = cur.ok && (committed || !local_.ranks_before(best, cur, rth, config_.keep_margin));
     }
     if (keep) {
       ++diag_.plans_kept;
     } else if (lp.ok) {
       adopt(local_.path(), local_.tight_chords());
+      on_retrace_ = rth && lp.chosen == PathOption::kHGt;
       out_.chosen = lp.chosen;
       ++diag_.option_chosen[static_cast<int>(lp.chosen)];
     } else {
@@ -379,7 +383,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
         if (lp.goal_unreachable) ++diag_.goals_unreachable;
         if (lp.beyond_tether) {
           ++diag_.goals_beyond_tether;
-          if (lp.from_home_length <= config_.l_max) ++beyond_this_sortie_;  // a new sortie could reach it
+          if (lp.from_home_length <= plan_limit()) ++beyond_this_sortie_;  // a new sortie could reach it
         }
         global_.set_aside(goal_, config_.aside_cycles, lp.beyond_tether);
         have_goal_ = false;

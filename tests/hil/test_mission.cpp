@@ -94,6 +94,8 @@ TEST(Mission, BadConfigurationsNameTheirField) {
       {[](MissionConfig& c) { c.l_max = -3; }, "--l-max"},
       {[](MissionConfig& c) { c.max_time = 0; }, "--max-time"},
       {[](MissionConfig& c) { c.robot_radius = 100; }, "--robot-radius"},
+      {[](MissionConfig& c) { c.tether_reserve = -0.01; }, "--tether-reserve"},
+      {[](MissionConfig& c) { c.tether_reserve = 0.6; }, "--tether-reserve"},
   };
   for (const Case& k : cases) {
     MissionConfig c = short_mission(1);
@@ -130,6 +132,28 @@ TEST(Mission, AShortTetherIsNeverExceeded) {
   EXPECT_LT(r.explored_fraction, 0.9) << "the rest is out of reach";
   EXPECT_EQ(r.return_reason, "tether");
   EXPECT_FALSE(r.completed);
+}
+
+// The reserve (planner::ExplorerConfig::tether_reserve): the plans judge paths, goals and
+// sorties against (1 − reserve) · L_MAX. With 15 m and no reserve this flight uses 12.8 m; with a
+// fifth in reserve the plans keep to 12 m (and fly as with L_MAX 12 m: 11.2 m at most).
+TEST(Mission, TheTetherReserveIsKept) {
+  MissionConfig c = short_mission(2);
+  c.l_max = 15.0;
+  c.max_time = 400.0;
+  c.tether_reserve = 0.0;
+  auto none = make(c);
+  ASSERT_TRUE(none);
+  const auto& r0 = none->run();
+  c.tether_reserve = 0.2;
+  auto kept = make(c);
+  ASSERT_TRUE(kept);
+  const auto& r2 = kept->run();
+  EXPECT_GT(r0.model_max_tether_m, 12.0) << "the premise: without a reserve the plans use more than 12 m";
+  EXPECT_LE(r2.model_max_tether_m, 12.0);
+  EXPECT_LE(r2.max_tether_m, 12.0);
+  EXPECT_EQ(r2.l_max_m, 15.0) << "L_MAX itself is unchanged";
+  EXPECT_TRUE(r2.returned_home) << r2.end_state;
 }
 
 // The way home retraces the flight (shortened), so it is never much longer than the way out.
@@ -185,6 +209,28 @@ TEST(Mission, AnotherSortieReachesWhatTheWoundTetherCouldNot) {
   EXPECT_TRUE(r3.returned_home) << r3.end_state;
   EXPECT_LE(r3.max_tether_m, r3.l_max_m);
   EXPECT_LE(r3.final_tether_m, 0.5);
+}
+
+// On the way home the retrace once taken is flown home (planner::ExplorerConfig::commit_retrace).
+// Hall seed 5 with a 2 % reserve came home with 75 m of tether round the racks without it: the
+// retrace, predicted to bring the tether home, was left for an option predicted to do so on a
+// shorter path (f 17 % lower), and 4 s later every prediction from there said 67–76 m.
+TEST(Mission, TheRetraceOnceTakenIsFlownHome) {
+  MissionConfig c = hall(5);
+  c.tether_reserve = 0.02;
+  c.commit_retrace = false;
+  auto loose = make(c);
+  ASSERT_TRUE(loose);
+  const auto& r0 = loose->run();
+  c.commit_retrace = true;
+  auto kept = make(c);
+  ASSERT_TRUE(kept);
+  const auto& r1 = kept->run();
+  EXPECT_GT(r0.final_tether_m, 10.0) << "the premise: leaving the retrace winds the tether";
+  EXPECT_TRUE(r1.returned_home) << r1.end_state;
+  EXPECT_LE(r1.final_tether_m, 0.5);
+  EXPECT_LE(r1.model_final_tether_m, 0.5);
+  EXPECT_LE(r1.max_tether_m, r1.l_max_m);
 }
 
 // On the way home with no option predicted to bring the tether home, the flight reversed (the

@@ -163,6 +163,8 @@ TEST(StudyMissionOptions, WorkerArgumentsReproduceTheConfiguration) {
   c.lidar.h_res_deg = c.lidar.v_res_deg = 3;
   c.scan_period = 0.25;
   c.max_time = 123.456;
+  c.sorties = 2;
+  c.tether_reserve = 0.035;
   c.can = true;
   c.can_faults = "loss=0.1";
   std::vector<std::string> args = mission_arguments(c);
@@ -188,6 +190,8 @@ TEST(StudyMissionOptions, WorkerArgumentsReproduceTheConfiguration) {
   EXPECT_EQ(b.lidar.v_res_deg, 3);
   EXPECT_EQ(b.scan_period, c.scan_period);
   EXPECT_EQ(b.max_time, c.max_time);
+  EXPECT_EQ(b.sorties, 2);
+  EXPECT_EQ(b.tether_reserve, c.tether_reserve);
   EXPECT_TRUE(b.can);
   EXPECT_EQ(b.can_faults, "loss=0.1");
 }

@@ -75,6 +75,7 @@ std::string check_config(const MissionConfig& c) {
   if (!finite_pos(c.scan_period) || c.scan_period > 60) return "--scan-period must be in (0, 60] s";
   if (!finite_pos(c.max_time)) return "--max-time must be > 0 s";
   if (c.sorties < 1 || c.sorties > 100) return "--sorties must be in [1, 100]";
+  if (!(c.tether_reserve >= 0 && c.tether_reserve <= 0.5)) return "--tether-reserve must be in [0, 0.5] (a share of L_MAX)";
   const std::string lidar = Lidar::check(c.lidar);
   if (!lidar.empty()) return lidar;
   return check_endpoint_config(c);
@@ -124,6 +125,7 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   ec.l_max = c.l_max > 0 ? c.l_max : w.l_max();
   ec.seed = c.seed;
   ec.max_sorties = c.sorties;
+  ec.tether_reserve = c.tether_reserve;
   if (const char* v = std::getenv("TAPE_DEBUG_IDLE_CYCLES")) ec.max_idle_global_cycles = std::atoi(v);  // experiments
   if (std::getenv("TAPE_DEBUG_NO_RETRACE")) ec.retrace_home = false;  // experiments
   if (std::getenv("TAPE_DEBUG_INCREMENTAL_CLUSTERS")) ec.incremental_clusters = true;  // experiments
@@ -133,6 +135,8 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   if (const char* v = std::getenv("TAPE_DEBUG_HOLD_SHARE")) ec.goal_hysteresis_share = std::atof(v);  // experiments
   ec.tight_chords = c.tight_chords;
   if (const char* v = std::getenv("TAPE_DEBUG_TIGHT_CHORDS")) ec.tight_chords = std::atoi(v) != 0;  // experiments
+  ec.commit_retrace = c.commit_retrace;
+  if (const char* v = std::getenv("TAPE_DEBUG_COMMIT_RETRACE")) ec.commit_retrace = std::atoi(v) != 0;  // experiments
   if (const char* v = std::getenv("TAPE_DEBUG_GREEDY_HOLD")) ec.greedy_hold = std::atoi(v) != 0;  // experiments
   if (const char* v = std::getenv("TAPE_DEBUG_POCKET_CELLS")) ec.grid_pocket_cells = static_cast<std::uint32_t>(std::atol(v));  // experiments
   m->lidar_rng_.reseed(c.seed, 0x4C69444152ull);  // "LiDAR": its own stream, independent of the planner's

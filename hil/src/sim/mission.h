@@ -57,13 +57,16 @@ struct MissionConfig {
   double scan_period = 0.5;    // s between scans (the rate at which the SLAM map is published)
   double max_time = 3600.0;    // s of mission time before the run is called off
   int sorties = 3;             // planner::ExplorerConfig::max_sorties (1: the paper's single flight)
-  // planner::GlobalConfig's goal held by place and by a share of the tour, and
-  // planner::LocalConfig::tight_chords (the planner's defaults). For tests and experiments
-  // (TAPE_DEBUG_HOLD_RADIUS, TAPE_DEBUG_HOLD_SHARE, TAPE_DEBUG_TIGHT_CHORDS=0|1); no command-line
-  // option, and they reach the in-process planner only (tape-fc flies the defaults).
+  double tether_reserve = planner::ExplorerConfig{}.tether_reserve;  // its share of l_max kept (0: the paper)
+  // planner::GlobalConfig's goal held by place and by a share of the tour,
+  // planner::LocalConfig::tight_chords and planner::ExplorerConfig::commit_retrace (the
+  // planner's defaults). For tests and experiments (TAPE_DEBUG_HOLD_RADIUS, TAPE_DEBUG_HOLD_SHARE,
+  // TAPE_DEBUG_TIGHT_CHORDS=0|1, TAPE_DEBUG_COMMIT_RETRACE=0|1); no command-line option, and they
+  // reach the in-process planner only (tape-fc flies the defaults).
   double goal_hold_radius = planner::ExplorerConfig{}.goal_hold_radius;
   double goal_hysteresis_share = planner::ExplorerConfig{}.goal_hysteresis_share;
   bool tight_chords = planner::ExplorerConfig{}.tight_chords;
+  bool commit_retrace = planner::ExplorerConfig{}.commit_retrace;
   bool can = false;
   std::string can_faults;      // CanRig fault string ("loss=0.3,…"), implies can
   // tape-fc (sim/planner_endpoint.h): the planner runs there, over the vehicle link, lock-step.

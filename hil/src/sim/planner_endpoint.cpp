@@ -50,6 +50,8 @@ std::string check_endpoint_config(const MissionConfig& c) {
   if (c.sorties != planner::ExplorerConfig{}.max_sorties)
     return "--sorties: tape-fc flies its planner's default (" + std::to_string(planner::ExplorerConfig{}.max_sorties) +
            "); drop --sorties with --fc";
+  if (c.tether_reserve != planner::ExplorerConfig{}.tether_reserve)
+    return "--tether-reserve: tape-fc flies its planner's default; drop --tether-reserve with --fc";
   return {};
 }
 

@@ -68,6 +68,12 @@ struct ExplorerConfig {
   PlannerKind kind = PlannerKind::kTape;
   double k1 = 1.0, k2 = 7.0, k3 = 1.0, k4 = 10.0;
   double l_max = 1e9;
+  // The share of l_max the plans keep in reserve, for the model's error against the real string
+  // (up to ~1 % of L_MAX here, hil/README.md stop 32): paths, goals and viewpoints are judged
+  // against plan_limit() = (1 − reserve) · l_max, while the return for the tether (objective (2)
+  // broken) stays at l_max. 0 (the default): the paper's planner, which plans up to l_max. (A 2 %
+  // reserve was not better in the study: 30 of 32 TAPE runs within L_MAX; hil/README.md stop 32.)
+  double tether_reserve = 0.0;
   std::uint64_t seed = 1;
   double arrive_radius = 0.5;   // a goal counts as reached this close, metres
   double home_radius = 0.5;     // the mission is done this close to home while returning
@@ -83,6 +89,13 @@ struct ExplorerConfig {
   // (three worlds, seeds 1-8) 0.02 / 0.05 / 0.10 / 0.15 / 0.20 flew 8788 / 7718 / 7807 / 7774 /
   // 8092 m; 0.10 kept every tether below L_MAX and home with 23 of 24 explored ≥ 0.99 (0.15: 20).
   double keep_margin = 0.10;
+  // On the way home, the retrace once taken (the flight reversed: LocalPlanner's T^t_HG there, or
+  // the breadcrumb fallback) is kept by a replan that only the map or the plan's age asked for,
+  // whatever the other options' f, while the rest of it is still predicted to bring the tether
+  // home (and its path ahead is free). Predictions of the way home flip between 0 m and 75 m from
+  // one replan to the next; an option that said 0 m, taken over the retrace for a 17 % lower f,
+  // left the tether wound round the racks (planner/README.md, plan commitment).
+  bool commit_retrace = true;
   bool incremental_clusters = false;  // GlobalConfig::incremental_clusters (off: see there)
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
   rt::Nanos linger = 1'500'000'000;  // after reaching a goal, wait this long for the scans to clear it
@@ -172,6 +185,11 @@ class Explorer {
   const PlannerOutput& output() const { return out_; }
   const ExplorerDiagnostics& diagnostics() const { return diag_; }
   const ExplorerConfig& config() const { return config_; }
+  // The tether the plans may use: (1 − tether_reserve) · l_max (a reserve outside [0, 0.5]: none).
+  double plan_limit() const {
+    const double r = config_.tether_reserve;
+    return r > 0.0 && r <= 0.5 ? config_.l_max * (1.0 - r) : config_.l_max;
+  }
   const Vec3& home() const { return home_; }
   std::span<const Vec3> path() const { return path_.span(); }
   // On the way home, the breadcrumbs (and vias) still ahead, home first: the retrace's input.
@@ -201,6 +219,7 @@ class Explorer {
   // The breadcrumb before crumb k (> 0) on this sortie's chain.
   std::size_t crumb_before(std::size_t k) const { return k == sortie_crumb_ ? 0 : k - 1; }
   bool rth_tracking_ = false;
+  bool on_retrace_ = false;    // the path being flown home is the retrace (commit_retrace)
   bool rth_given_up_ = false;  // the vias overflowed: the whole chain for the rest of the way home
   std::size_t rth_k_ = 0;
   rt::FixedVector<Vec3, kMaxVias> rth_vias_;
