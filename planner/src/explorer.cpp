@@ -362,7 +362,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
       path_[path_next_ - 1] = pos;  // (already passed: the rest of the path starts here)
       const std::span<const Vec3> rest(path_.data() + (path_next_ - 1), path_.size() - (path_next_ - 1));
       const OptionScore cur = local_.evaluate(map_, tether_, rest);
-      const bool committed = rth && on_retrace_ && config_.commit_retrace && local_.recovers(cur, rth);
+      const bool committed = rth && on_retrace_ && config_.commit_retrace && local_.recovers(cur, rth) && !cur.over;
       keep = cur.ok && (committed || !local_.ranks_before(best, cur, rth, config_.keep_margin));
     }
     if (keep) {
