@@ -37,6 +37,12 @@ std::unique_ptr<Mission> make(const MissionConfig& c) {
   return m;
 }
 
+// A whole mission's result (a copy: the mission is gone); a default one if it cannot be built.
+hil::MissionResult fly(const MissionConfig& c) {
+  auto m = make(c);
+  return m ? m->run() : hil::MissionResult{};
+}
+
 }  // namespace
 
 TEST(Mission, SameSeedSamePlansBitForBit) {
@@ -142,13 +148,9 @@ TEST(Mission, TheTetherReserveIsKept) {
   c.l_max = 15.0;
   c.max_time = 400.0;
   c.tether_reserve = 0.0;
-  auto none = make(c);
-  ASSERT_TRUE(none);
-  const auto& r0 = none->run();
+  const hil::MissionResult r0 = fly(c);
   c.tether_reserve = 0.2;
-  auto kept = make(c);
-  ASSERT_TRUE(kept);
-  const auto& r2 = kept->run();
+  const hil::MissionResult r2 = fly(c);
   EXPECT_GT(r0.model_max_tether_m, 12.0) << "the premise: without a reserve the plans use more than 12 m";
   EXPECT_LE(r2.model_max_tether_m, 12.0);
   EXPECT_LE(r2.max_tether_m, 12.0);
@@ -190,13 +192,9 @@ TEST(Mission, TheWayHomeIsNoLongerThanTheWayOut) {
 TEST(Mission, AnotherSortieReachesWhatTheWoundTetherCouldNot) {
   MissionConfig c = hall(5);
   c.sorties = 1;
-  auto one = make(c);
-  ASSERT_TRUE(one);
-  const auto& r1 = one->run();
+  const hil::MissionResult r1 = fly(c);
   c.sorties = 3;
-  auto more = make(c);
-  ASSERT_TRUE(more);
-  const auto& r3 = more->run();
+  const hil::MissionResult r3 = fly(c);
   EXPECT_EQ(r1.diagnostics.sorties, 1u);
   EXPECT_GT(r1.diagnostics.goals_beyond_tether, 0u);
   EXPECT_LT(r1.explored_fraction, 0.99) << "the premise: one sortie leaves goals beyond the wound tether";
@@ -219,13 +217,9 @@ TEST(Mission, TheRetraceOnceTakenIsFlownHome) {
   MissionConfig c = hall(5);
   c.tether_reserve = 0.02;
   c.commit_retrace = false;
-  auto loose = make(c);
-  ASSERT_TRUE(loose);
-  const auto& r0 = loose->run();
+  const hil::MissionResult r0 = fly(c);
   c.commit_retrace = true;
-  auto kept = make(c);
-  ASSERT_TRUE(kept);
-  const auto& r1 = kept->run();
+  const hil::MissionResult r1 = fly(c);
   EXPECT_GT(r0.final_tether_m, 10.0) << "the premise: leaving the retrace winds the tether";
   EXPECT_TRUE(r1.returned_home) << r1.end_state;
   EXPECT_LE(r1.final_tether_m, 0.5);
