@@ -92,9 +92,10 @@ struct ExplorerConfig {
   // On the way home, the retrace once taken (the flight reversed: LocalPlanner's T^t_HG there, or
   // the breadcrumb fallback) is kept by a replan that only the map or the plan's age asked for,
   // whatever the other options' f, while the rest of it is still predicted to bring the tether
-  // home without going past l_max on the way (and its path ahead is free). Predictions of the way home flip between 0 m and 75 m from
-  // one replan to the next; an option that said 0 m, taken over the retrace for a 17 % lower f,
-  // left the tether wound round the racks (planner/README.md, plan commitment).
+  // home without going past l_max on the way (and its path ahead is free). Predictions of the
+  // way home flip between 0 m and 75 m from one replan to the next; an option that said 0 m,
+  // taken over the retrace for a 17 % lower f, left the tether wound round the racks
+  // (planner/README.md, plan commitment).
   bool commit_retrace = true;
   bool incremental_clusters = false;  // GlobalConfig::incremental_clusters (off: see there)
   int aside_cycles = 20;        // a goal the local planner could not reach is skipped this long (global cycles)
