@@ -78,7 +78,7 @@ namespace {
 // known and free, as in a mission's explored space.
 struct CastGrid {
   planner::GridGeometry g;
-  std::vector<unsigned char> cells;
+  std::vector<unsigned char> cells, bricked;  // linear and brick-major
   std::vector<std::uint8_t> count, super_count;
   dda::Bricks bricks;
   std::size_t clear_bricks = 0, clear_supers = 0;
@@ -120,6 +120,10 @@ struct CastGrid {
     for (std::uint8_t c : super_count) clear_supers += c == 0;
     bricks.count = count.data();
     bricks.super_count = super_count.data();
+    bricked.assign(bricks.cells(), 1);
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x) bricked[bricks.bricked(x, y, z)] = cells[g.index(x, y, z)];
   }
 };
 }  // namespace
@@ -127,6 +131,7 @@ struct CastGrid {
 // The cast's brick skipping is exact: passing over the bricks that are known and free gives the
 // visits (in order) and the voxel count of the voxel-by-voxel walk, on rays of every kind (random,
 // along axes and diagonals, which tie, from voxel faces and corners, and ending in open space).
+// So does the cast over the brick-major layout (the mapper's), its indices turned back to voxels.
 TEST(Lidar, CastOverBricksIsTheVoxelWalk) {
   for (unsigned seed = 1; seed <= 4; ++seed) {
     const CastGrid w(seed);
@@ -161,13 +166,22 @@ TEST(Lidar, CastOverBricksIsTheVoxelWalk) {
       const Vec3 origin = w.g.origin + (Vec3(x, y, z) + f) * w.g.resolution;
       for (double range : {20.0, 2.1}) {
         for (const Vec3& u : dirs) {
-          std::vector<long> plain, skipped;
+          std::vector<long> plain, skipped, brick_major;
           const std::size_t n_plain = dda::cast(
               w.g, w.cells.data(), 1, origin, u, range, [&](long i, bool) { plain.push_back(i); }, 2);
           const std::size_t n_skip = dda::cast(
               w.g, w.cells.data(), 1, origin, u, range, [&](long i, bool) { skipped.push_back(i); }, 2, &w.bricks);
+          const std::size_t n_major =
+              dda::BrickCaster(w.g, w.bricked.data(), 1, origin, range, 2, &w.bricks).ray(u, [&](long i, bool solid) {
+                int x, y, z;
+                w.bricks.coords(static_cast<std::size_t>(i), &x, &y, &z);
+                brick_major.push_back(static_cast<long>(w.g.index(x, y, z)));
+                EXPECT_EQ(solid, (w.bricked[static_cast<std::size_t>(i)] & 1) != 0);
+              });
           ASSERT_EQ(n_plain, n_skip) << seed << " " << origin.transpose() << " / " << u.transpose();
           ASSERT_EQ(plain, skipped) << seed << " " << origin.transpose() << " / " << u.transpose();
+          ASSERT_EQ(n_plain, n_major) << seed << " " << origin.transpose() << " / " << u.transpose();
+          ASSERT_EQ(plain, brick_major) << seed << " " << origin.transpose() << " / " << u.transpose();
           ++rays;
           long_rays += n_plain > 24;
           visits += plain.size();

@@ -33,11 +33,15 @@ Mapper::Mapper(const World& world, const LidarConfig& lidar)
     : world_(world), lidar_(lidar), tree_(std::make_unique<octomap::OcTree>(world.grid().resolution)) {
   tree_->enableChangeDetection(true);
   const auto& g = world.grid();
-  mirror_.assign(g.voxel_count(), 0);
-  const std::uint8_t* c = world.cells();
-  for (std::size_t i = 0; i < mirror_.size(); ++i) mirror_[i] = c[i] & World::kSolid;
   constexpr std::uint8_t kFull = 1 << (3 * dda::Bricks::kShift);
   bricks_.nx = dda::Bricks::over(g.nx), bricks_.ny = dda::Bricks::over(g.ny), bricks_.nz = dda::Bricks::over(g.nz);
+  // Brick-major; the padding of the bricks on the grid's far faces is solid (no ray reaches it:
+  // the grid's outer layer stops them).
+  mirror_.assign(bricks_.cells(), World::kSolid);
+  const std::uint8_t* c = world.cells();
+  for (int z = 0; z < g.nz; ++z)
+    for (int y = 0; y < g.ny; ++y)
+      for (int x = 0; x < g.nx; ++x) mirror_[bricks_.bricked(x, y, z)] = c[g.index(x, y, z)] & World::kSolid;
   bricks_.snx = dda::Bricks::over(bricks_.nx), bricks_.sny = dda::Bricks::over(bricks_.ny),
   bricks_.snz = dda::Bricks::over(bricks_.nz);
   brick_count_.assign(static_cast<std::size_t>(bricks_.nx) * static_cast<std::size_t>(bricks_.ny) *
@@ -62,22 +66,22 @@ const ScanStats& Mapper::scan(const Vec3& origin, const Eigen::Matrix3d& attitud
   const auto& g = world_.grid();
   int ox, oy, oz;
   g.voxel_of(origin, &ox, &oy, &oz);
-  if (!origin.allFinite() || !g.in_bounds(ox, oy, oz) || (mirror_[g.index(ox, oy, oz)] & World::kSolid)) return last_;
+  if (!origin.allFinite() || !g.in_bounds(ox, oy, oz) || (mirror_[bricks_.bricked(ox, oy, oz)] & World::kSolid))
+    return last_;
   const double t0 = cpu_ms();
   pending_.clear();
   std::uint8_t* m = mirror_.data();
   std::size_t visited = 0;
-  const dda::Caster caster(g, m, World::kSolid, origin, lidar_.config().range, kKnown, &bricks_);
+  const dda::BrickCaster caster(g, m, World::kSolid, origin, lidar_.config().range, kKnown, &bricks_);
   for (const Vec3& d : lidar_.directions()) {
-    visited += caster.ray(attitude * d, [&](long idx, bool solid) {  // a voxel not known yet
+    visited += caster.ray(attitude * d, [&](long idx, bool solid) {  // a voxel not known yet (brick-major index)
       m[idx] |= kKnown;
-      pending_.push_back(static_cast<std::uint32_t>(idx) | (solid ? 0x80000000u : 0u));
-      if (!solid) {  // one voxel fewer to know in its brick; a brick known and free, one fewer in its super brick
-        int x, y, z;
-        g.coords(static_cast<std::uint32_t>(idx), &x, &y, &z);
-        if (--brick_count_[bricks_.brick_of(x, y, z)] == 0)
-          --super_count_[bricks_.super_of(x >> dda::Bricks::kShift, y >> dda::Bricks::kShift, z >> dda::Bricks::kShift)];
-      }
+      int x, y, z;
+      bricks_.coords(static_cast<std::size_t>(idx), &x, &y, &z);
+      pending_.push_back(g.index(x, y, z) | (solid ? 0x80000000u : 0u));
+      // One voxel fewer to know in its brick; a brick known and free, one fewer in its super brick.
+      if (!solid && --brick_count_[static_cast<std::size_t>(idx) / dda::Bricks::kCell] == 0)
+        --super_count_[bricks_.super_of(x >> dda::Bricks::kShift, y >> dda::Bricks::kShift, z >> dda::Bricks::kShift)];
     });
   }
   last_.rays = lidar_.ray_count();

@@ -23,8 +23,10 @@
 // and per super brick (4³ bricks) of its bricks not at 0, let the cast step over a brick or super
 // brick at 0 in one step (dda::Caster), exactly: the same voxels are marked as by a cast voxel by
 // voxel (tested). In a mission most rays start in explored space: about 9 steps a ray instead of
-// 34 voxels (hall-cluttered). Memory: 1 byte per world voxel, 1/64 and 1/4096 of that for the counts,
-// plus the tree.
+// 34 voxels (hall-cluttered). The mirror is brick-major (dda::BrickCaster: a brick is a cache
+// line; the cast 3.3 → 2.9 ms a scan on `tape world info stope-incline`'s flight). Memory: 1 byte
+// per world voxel (the grid padded to whole bricks), 1/64 and 1/4096 of that for the counts, plus
+// the tree.
 #pragma once
 
 #include <cstddef>
@@ -73,7 +75,11 @@ class Mapper {
   const World& world() const { return world_; }
 
   // The mirror: has the tree been told about this world voxel?
-  bool known(std::uint32_t world_index) const { return (mirror_[world_index] & kKnown) != 0; }
+  bool known(std::uint32_t world_index) const {
+    int x, y, z;
+    world_.grid().coords(world_index, &x, &y, &z);
+    return (mirror_[bricks_.bricked(x, y, z)] & kKnown) != 0;
+  }
   std::size_t known_voxels() const { return known_; }
   // Share of the world's observable voxels the tree knows (from the mirror, O(1)).
   double explored_fraction() const;
@@ -88,7 +94,7 @@ class Mapper {
   const World& world_;
   Lidar lidar_;
   std::unique_ptr<octomap::OcTree> tree_;
-  BigBuffer<std::uint8_t> mirror_;
+  BigBuffer<std::uint8_t> mirror_;  // brick-major (dda::Bricks::bricked)
   // Per 4³ brick, its voxels that are solid or not known yet, and per super brick (4³ bricks), its
   // bricks not at 0 (64 each at the start): the cast passes over those at 0 (dda::Bricks).
   BigBuffer<std::uint8_t> brick_count_, super_count_;
