@@ -173,9 +173,9 @@ TEST(Lidar, CastOverBricksIsTheVoxelWalk) {
               w.g, w.cells.data(), 1, origin, u, range, [&](long i, bool) { skipped.push_back(i); }, 2, &w.bricks);
           const std::size_t n_major =
               dda::BrickCaster(w.g, w.bricked.data(), 1, origin, range, 2, &w.bricks).ray(u, [&](long i, bool solid) {
-                int x, y, z;
-                w.bricks.coords(static_cast<std::size_t>(i), &x, &y, &z);
-                brick_major.push_back(static_cast<long>(w.g.index(x, y, z)));
+                int vx, vy, vz;
+                w.bricks.coords(static_cast<std::size_t>(i), &vx, &vy, &vz);
+                brick_major.push_back(static_cast<long>(w.g.index(vx, vy, vz)));
                 EXPECT_EQ(solid, (w.bricked[static_cast<std::size_t>(i)] & 1) != 0);
               });
           ASSERT_EQ(n_plain, n_skip) << seed << " " << origin.transpose() << " / " << u.transpose();
@@ -191,6 +191,76 @@ TEST(Lidar, CastOverBricksIsTheVoxelWalk) {
     EXPECT_GT(long_rays, rays / 6);
     EXPECT_GT(visits, 0u);
   }
+}
+
+// A ray the bricks call quiet visits nothing: the voxel walk over the same grid, with the walls
+// known but in a few boxes, has no visit; and the jump over the clear cube around the origin
+// agrees with the brick-by-brick answer (it may only miss a ray that stops in an all-solid brick
+// inside the cube).
+TEST(Lidar, AQuietRayVisitsNothing) {
+  std::size_t rays = 0, quiet = 0, quiet_jumped = 0, cubes = 0;
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    CastGrid w(seed);
+    rt::Rng rng(200 + seed);
+    std::vector<unsigned char> cells = w.cells;
+    for (unsigned char& c : cells)
+      if (c == 1) c = 3;  // walls known…
+    for (int b = 0; b < 6; ++b) {  // … but in a few boxes
+      const int x0 = static_cast<int>(rng.uniform(0, w.g.nx)), y0 = static_cast<int>(rng.uniform(0, w.g.ny)),
+                z0 = static_cast<int>(rng.uniform(0, w.g.nz));
+      for (int z = z0; z < std::min(w.g.nz, z0 + 6); ++z)
+        for (int y = y0; y < std::min(w.g.ny, y0 + 6); ++y)
+          for (int x = x0; x < std::min(w.g.nx, x0 + 6); ++x) cells[w.g.index(x, y, z)] &= 1;
+    }
+    std::vector<unsigned char> major(w.bricks.cells(), 3);
+    std::vector<std::uint8_t> unknown(major.size() / dda::Bricks::kCell, 0), solid(unknown.size(), 0);
+    auto free_at = [&](int x, int y, int z) { return w.g.in_bounds(x, y, z) && !(cells[w.g.index(x, y, z)] & 1); };
+    for (int z = 0; z < w.g.nz; ++z)
+      for (int y = 0; y < w.g.ny; ++y)
+        for (int x = 0; x < w.g.nx; ++x) {
+          const unsigned char c = cells[w.g.index(x, y, z)];
+          major[w.bricks.bricked(x, y, z)] = c;
+          const bool wall = (c & 1) && (free_at(x - 1, y, z) || free_at(x + 1, y, z) || free_at(x, y - 1, z) ||
+                                        free_at(x, y + 1, z) || free_at(x, y, z - 1) || free_at(x, y, z + 1));
+          if ((!(c & 1) || wall) && !(c & 2)) ++unknown[w.bricks.brick_of(x, y, z)];
+        }
+    for (std::size_t i = 0; i < major.size(); ++i) solid[i / dda::Bricks::kCell] += major[i] & 1;
+    for (std::size_t b = 0; b < unknown.size(); ++b)
+      if (solid[b] == dda::Bricks::kCell) unknown[b] |= dda::BrickCaster::kAllSolid;
+    for (int o = 0; o < 80; ++o) {
+      int x, y, z;
+      do {
+        x = static_cast<int>(rng.uniform(1, w.g.nx - 1)), y = static_cast<int>(rng.uniform(1, w.g.ny - 1)),
+        z = static_cast<int>(rng.uniform(1, w.g.nz - 1));
+      } while (cells[w.g.index(x, y, z)] & 1);
+      const Vec3 f = o % 4 == 0 ? Vec3::Zero() : Vec3(rng.uniform01(), rng.uniform01(), rng.uniform01());
+      const Vec3 origin = w.g.origin + (Vec3(x, y, z) + f) * w.g.resolution;
+      for (double range : {20.0, 3.1}) {
+        const dda::BrickCaster caster(w.g, major.data(), 1, origin, range, 2, &w.bricks);
+        const int radius = caster.clear_radius(unknown.data(), 8);
+        cubes += radius > 0;
+        for (int r = 0; r < 200; ++r) {
+          Vec3 u(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+          if (r < 6) u = Vec3::Unit(r / 2) * (r % 2 ? -1.0 : 1.0);  // along the axes: ties, and zero components
+          if (u.norm() < 0.1) continue;
+          u.normalize();
+          std::size_t visits = 0;
+          dda::cast(w.g, cells.data(), 1, origin, u, range, [&](long, bool) { ++visits; }, 2);
+          const bool q0 = caster.quiet(u, unknown.data(), 0);
+          const bool q = radius > 0 ? caster.quiet(u, unknown.data(), radius) : q0;
+          ASSERT_TRUE(!q0 || visits == 0) << seed << " " << origin.transpose() << " / " << u.transpose();
+          ASSERT_TRUE(!q || q0) << seed << " " << origin.transpose() << " / " << u.transpose() << " r " << radius;
+          ++rays;
+          quiet += q0;
+          quiet_jumped += q && radius > 0;
+        }
+      }
+    }
+  }
+  std::printf("%zu rays: %zu quiet, %zu of them over a clear cube (%zu origins with one)\n", rays, quiet, quiet_jumped,
+              cubes);
+  EXPECT_GT(quiet, rays / 10);
+  EXPECT_GT(quiet_jumped, quiet / 10);
 }
 
 // The voxel walk itself: face neighbours in turn, each voxel crossed by the ray, until the first
@@ -291,8 +361,8 @@ TEST(Mapper, ARoomScannedIsMappedRight) {
   EXPECT_EQ(m.scan(Vec3(50, 0, 0)).rays, 0u);
 }
 
-// The mapper's brick counts let its rays pass over explored space: the voxels it knows after a
-// few scans (turned, as in a mission) are those a voxel-by-voxel cast marks.
+// The mapper's brick counts let its rays pass over explored space, or not be cast at all: the
+// voxels it knows after a few scans (turned, as in a mission) are those a voxel-by-voxel cast marks.
 TEST(Mapper, PassingOverKnownBricksMapsWhatTheVoxelWalkMaps) {
   // The room with a plate one voxel thick, seen from both sides: a brick holding part of it is all
   // known, and must not be passed over.
@@ -318,6 +388,7 @@ TEST(Mapper, PassingOverKnownBricksMapsWhatTheVoxelWalkMaps) {
   }
   EXPECT_EQ(known, m.known_voxels());
   EXPECT_GT(m.total().voxels_visited, 10 * known);  // the rays crossed known space many times
+  EXPECT_GT(m.total().quiet_rays, m.total().rays / 4);  // and many were not walked at all
 }
 
 TEST(Mapper, InnerNodesAreWhatUpdateInnerOccupancyWouldMake) {

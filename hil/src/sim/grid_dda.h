@@ -5,6 +5,7 @@
 // observability analysis. Header-only, no heap.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -171,8 +172,36 @@ class BasicCaster {
   template <typename Visit>
   std::size_t ray(const Vec3& u, Visit&& visit) const;
 
+  // Whether ray(u) would visit nothing, from a byte per brick (`bricks` must be given): the count
+  // of its voxels that a ray may visit (free, or solid with a free face neighbour: a ray stops at
+  // the first solid voxel it enters, from a free face neighbour) and that have no quiet bit, plus
+  // kAllSolid if every voxel of the brick is solid. True when every brick the ray crosses, up to
+  // the range, the grid's edge or a brick at exactly kAllSolid (the ray stops in it, at a voxel
+  // with a quiet bit), is at 0: the ray's voxels are then all quiet, wherever it stops. The bricks
+  // are those the voxel walk crosses (the same fixed-point crossings and ties), so a true answer
+  // is exact; false only says the ray must be walked. `radius` (clear_radius()): the bricks within
+  // that many of the origin's (Chebyshev) are all at 0 or kAllSolid, so every ray's first steps
+  // are quiet: it jumps to where it leaves them (exact: the crossings are integers). Time: one
+  // step per brick crossed beyond `radius`, no voxel read. In a mission, 99 % of the rays visit
+  // nothing (stope-incline); most rays are answered here.
+  static constexpr std::uint8_t kAllSolid = 0x80;
+  bool quiet(const Vec3& u, const std::uint8_t* unknown, int radius) const;
+  // The radius for quiet(): the largest r ≤ max_radius such that every brick of the grid within r
+  // bricks of the origin's is at 0 or kAllSolid; −1 if the origin's is not at 0. Time: O(r³).
+  int clear_radius(const std::uint8_t* unknown, int max_radius) const;
+
  private:
   using T = std::int64_t;
+  // A ray's start along each axis: its sign, between crossings, the first crossing.
+  void start(const Vec3& u, int* dir, T* t, T* d) const {
+    for (int k = 0; k < 3; ++k) {  // without branches on the direction's signs (random per ray)
+      const double a = std::fabs(u[k]);
+      const double inv = a > 0 ? 1.0 / a : 1e300;
+      dir[k] = (u[k] > 0) - (u[k] < 0);
+      d[k] = fixed(inv);
+      t[k] = a > 0 ? fixed((u[k] > 0 ? above_[k] : below_[k]) * inv) : d[k];
+    }
+  }
   static constexpr double kOne = 16777216.0;  // 2^24
   // Capped at 2^33 voxel edges, so that no sum below overflows; a range is below 2^15 of them.
   static T fixed(double t) { return static_cast<T>((t < 8589934592.0 ? t : 8589934592.0) * kOne + 0.5); }
@@ -186,6 +215,94 @@ class BasicCaster {
   long stride_[3], bstride_[3] = {1, 0, 0}, sstride_[3] = {1, 0, 0};
   long idx0_ = 0, bidx0_ = 0, sidx0_ = 0;
 };
+
+template <bool BrickMajor>
+int BasicCaster<BrickMajor>::clear_radius(const std::uint8_t* unknown, int max_radius) const {
+  if (unknown[bidx0_] != 0) return -1;
+  const int b0[3] = {v0_[0] >> Bricks::kShift, v0_[1] >> Bricks::kShift, v0_[2] >> Bricks::kShift};
+  const int nb[3] = {bricks_->nx, bricks_->ny, bricks_->nz};
+  for (int r = 1; r <= max_radius; ++r) {  // the shell at r
+    int lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) lo[k] = std::max(0, b0[k] - r), hi[k] = std::min(nb[k] - 1, b0[k] + r);
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y) {
+        const bool inner = std::abs(z - b0[2]) < r && std::abs(y - b0[1]) < r;
+        const int step = inner ? std::max(1, 2 * r) : 1;  // inside the shell's faces: its two x ends only
+        for (int x = inner ? b0[0] - r : lo[0]; x <= hi[0]; x += step) {
+          if (x < lo[0]) continue;
+          if (unknown[Bricks::index(x, y, z, nb[0], nb[1])] & ~kAllSolid) return r - 1;
+        }
+      }
+  }
+  return max_radius;
+}
+
+template <bool BrickMajor>
+bool BasicCaster<BrickMajor>::quiet(const Vec3& u, const std::uint8_t* unknown, int radius) const {
+  constexpr int kM = Bricks::kEdge - 1;
+  long bidx = bidx0_;
+  if (unknown[bidx] != 0) return false;  // the origin's brick (free there, so not all solid)
+  int dir[3];
+  T t[3], d[3];
+  start(u, dir, t, d);
+  int b[3];
+  T tb[3], bd[3];
+  for (int k = 0; k < 3; ++k) {  // as ray()'s step up to the bricks
+    b[k] = v0_[k] >> Bricks::kShift;
+    const int r = dir[k] > 0 ? kM - (v0_[k] & kM) : (v0_[k] & kM);
+    tb[k] = dir[k] != 0 ? t[k] + r * d[k] : t[k];
+    bd[k] = Bricks::kEdge * d[k];
+  }
+  const long bstep[3] = {dir[0], dir[1] * bstride_[1], dir[2] * bstride_[2]};
+  const unsigned nb[3] = {static_cast<unsigned>(bricks_->nx), static_cast<unsigned>(bricks_->ny),
+                          static_cast<unsigned>(bricks_->nz)};
+  const T end = end_;
+  if (radius > 0) {
+    // The ray leaves the clear cube at its (radius + 1)-th crossing along some axis; the
+    // crossings before that are in it. Axes whose crossing is past the range are left out (and
+    // their product could overflow).
+    T exit = std::numeric_limits<T>::max();
+    for (int k = 0; k < 3; ++k)
+      if (tb[k] <= end && bd[k] <= (end - tb[k]) / radius) exit = std::min(exit, tb[k] + radius * bd[k]);
+    if (exit > end) return true;
+    for (int k = 0; k < 3; ++k) {
+      if (tb[k] >= exit) continue;
+      const T n = (exit - tb[k] + bd[k] - 1) / bd[k];
+      b[k] += static_cast<int>(n) * dir[k];
+      tb[k] += n * bd[k];
+      if (static_cast<unsigned>(b[k]) >= nb[k]) return true;  // past the grid's solid outer layer
+    }
+    bidx = static_cast<long>(Bricks::index(b[0], b[1], b[2], bricks_->nx, bricks_->ny));
+  }
+  // In scalars, as ray()'s walks (an array indexed by the axis is a store and a load per step).
+  T tx = tb[0], ty = tb[1], tz = tb[2];
+  int bx = b[0], by = b[1], bz = b[2];
+  for (;;) {
+    const bool x_first = tx < ty;
+    const T m = x_first ? tx : ty;
+    if (tz <= m) {
+      if (tz > end) return true;
+      bz += dir[2];
+      if (static_cast<unsigned>(bz) >= nb[2]) return true;  // past the grid's solid outer layer
+      bidx += bstep[2];
+      tz += bd[2];
+    } else if (x_first) {
+      if (tx > end) return true;
+      bx += dir[0];
+      if (static_cast<unsigned>(bx) >= nb[0]) return true;
+      bidx += bstep[0];
+      tx += bd[0];
+    } else {
+      if (ty > end) return true;
+      by += dir[1];
+      if (static_cast<unsigned>(by) >= nb[1]) return true;
+      bidx += bstep[1];
+      ty += bd[1];
+    }
+    const std::uint8_t c = unknown[bidx];
+    if (c != 0) return c == kAllSolid;
+  }
+}
 
 using Caster = BasicCaster<false>;
 using BrickCaster = BasicCaster<true>;
@@ -209,13 +326,7 @@ std::size_t BasicCaster<BrickMajor>::ray(const Vec3& u, Visit&& visit) const {
   const long* stride = stride_;
   int v[3] = {v0_[0], v0_[1], v0_[2]}, dir[3];
   T t[3], d[3];
-  for (int k = 0; k < 3; ++k) {  // without branches on the direction's signs (random per ray)
-    const double a = std::fabs(u[k]);
-    const double inv = a > 0 ? 1.0 / a : 1e300;
-    dir[k] = (u[k] > 0) - (u[k] < 0);
-    d[k] = fixed(inv);
-    t[k] = a > 0 ? fixed((u[k] > 0 ? above_[k] : below_[k]) * inv) : d[k];
-  }
+  start(u, dir, t, d);
   const int* v0 = v0_;
   auto entered = [&] {  // every crossing enters one voxel
     return static_cast<std::size_t>(1 + std::abs(v[0] - v0[0]) + std::abs(v[1] - v0[1]) + std::abs(v[2] - v0[2]));

@@ -42,6 +42,20 @@ Mapper::Mapper(const World& world, const LidarConfig& lidar)
   for (int z = 0; z < g.nz; ++z)
     for (int y = 0; y < g.ny; ++y)
       for (int x = 0; x < g.nx; ++x) mirror_[bricks_.bricked(x, y, z)] = c[g.index(x, y, z)] & World::kSolid;
+  // Per brick, the voxels a ray may visit (free, or a wall: solid with a free face neighbour), all
+  // unknown yet, and whether all of it is solid (its padding counted as solid).
+  const std::size_t n_bricks = bricks_.cells() / dda::Bricks::kCell;
+  unknown_.assign(n_bricks, 0);
+  std::vector<std::uint8_t> solid(n_bricks, 0);
+  for (std::size_t i = 0; i < mirror_.size(); ++i) solid[i / dda::Bricks::kCell] += (mirror_[i] & World::kSolid) != 0;
+  for (int z = 0; z < g.nz; ++z)
+    for (int y = 0; y < g.ny; ++y)
+      for (int x = 0; x < g.nx; ++x) {
+        const std::uint8_t cell = c[g.index(x, y, z)];
+        if (!(cell & World::kSolid) || (cell & World::kSurface)) ++unknown_[bricks_.brick_of(x, y, z)];
+      }
+  for (std::size_t b = 0; b < n_bricks; ++b)
+    if (solid[b] == dda::Bricks::kCell) unknown_[b] |= dda::BrickCaster::kAllSolid;
   bricks_.snx = dda::Bricks::over(bricks_.nx), bricks_.sny = dda::Bricks::over(bricks_.ny),
   bricks_.snz = dda::Bricks::over(bricks_.nz);
   brick_count_.assign(static_cast<std::size_t>(bricks_.nx) * static_cast<std::size_t>(bricks_.ny) *
@@ -73,18 +87,31 @@ const ScanStats& Mapper::scan(const Vec3& origin, const Eigen::Matrix3d& attitud
   std::uint8_t* m = mirror_.data();
   std::size_t visited = 0;
   const dda::BrickCaster caster(g, m, World::kSolid, origin, lidar_.config().range, kKnown, &bricks_);
+  std::uint8_t* unknown = unknown_.data();
+  std::size_t quiet = 0;
+  // Beyond the range, every ray is answered by the cube.
+  const int radius = caster.clear_radius(
+      unknown, static_cast<int>(lidar_.config().range / (g.resolution * dda::Bricks::kEdge)) + 2);
   for (const Vec3& d : lidar_.directions()) {
-    visited += caster.ray(attitude * d, [&](long idx, bool solid) {  // a voxel not known yet (brick-major index)
+    const Vec3 u = attitude * d;
+    if (caster.quiet(u, unknown, radius)) {  // it would see nothing new
+      ++quiet;
+      continue;
+    }
+    visited += caster.ray(u, [&](long idx, bool solid) {  // a voxel not known yet (brick-major index)
       m[idx] |= kKnown;
       int x, y, z;
       bricks_.coords(static_cast<std::size_t>(idx), &x, &y, &z);
       pending_.push_back(g.index(x, y, z) | (solid ? 0x80000000u : 0u));
+      const std::size_t brick = static_cast<std::size_t>(idx) / dda::Bricks::kCell;
+      --unknown[brick];  // a voxel a ray may visit (the only kind one does), known now
       // One voxel fewer to know in its brick; a brick known and free, one fewer in its super brick.
-      if (!solid && --brick_count_[static_cast<std::size_t>(idx) / dda::Bricks::kCell] == 0)
+      if (!solid && --brick_count_[brick] == 0)
         --super_count_[bricks_.super_of(x >> dda::Bricks::kShift, y >> dda::Bricks::kShift, z >> dda::Bricks::kShift)];
     });
   }
   last_.rays = lidar_.ray_count();
+  last_.quiet_rays = quiet;
   last_.voxels_visited = visited;
   last_.cast_ms = cpu_ms() - t0;
 
@@ -139,6 +166,7 @@ const ScanStats& Mapper::scan(const Vec3& origin, const Eigen::Matrix3d& attitud
   last_.tree_ms = cpu_ms() - t1;
   ++scans_;
   total_.rays += last_.rays;
+  total_.quiet_rays += last_.quiet_rays;
   total_.voxels_visited += last_.voxels_visited;
   total_.new_free += last_.new_free;
   total_.new_occupied += last_.new_occupied;

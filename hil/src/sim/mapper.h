@@ -23,7 +23,11 @@
 // and per super brick (4³ bricks) of its bricks not at 0, let the cast step over a brick or super
 // brick at 0 in one step (dda::Caster), exactly: the same voxels are marked as by a cast voxel by
 // voxel (tested). In a mission most rays start in explored space: about 9 steps a ray instead of
-// 34 voxels (hall-cluttered). The mirror is brick-major (dda::BrickCaster: a brick is a cache
+// 34 voxels (hall-cluttered). And most rays see nothing new at all: a third count per brick, of
+// its voxels a ray may visit (free, or a wall) not known yet, answers most of them with a walk
+// over bricks only, or none (dda::Caster::quiet, exact: tested). On the default missions 84–92 %
+// of the rays are answered so, and the cast's CPU time over a mission halves (stope-incline seed
+// 1: 1.40 → 0.82 s; hall-cluttered 3.8 → 1.9 s). The mirror is brick-major (dda::BrickCaster: a brick is a cache
 // line; the cast 3.3 → 2.9 ms a scan on `tape world info stope-incline`'s flight). Memory: 1 byte
 // per world voxel (the grid padded to whole bricks), 1/64 and 1/4096 of that for the counts, plus
 // the tree.
@@ -47,7 +51,8 @@ namespace tape::hil {
 
 struct ScanStats {
   std::size_t rays = 0;
-  std::size_t voxels_visited = 0;   // voxel entries by all rays (with repeats)
+  std::size_t quiet_rays = 0;       // rays not walked: their bricks say they would see nothing new
+  std::size_t voxels_visited = 0;   // voxel entries by the rays walked (with repeats)
   std::size_t new_free = 0;         // tree updates made: newly known free voxels
   std::size_t new_occupied = 0;     // … and occupied ones
   double cast_ms = 0;               // thread CPU time: ray casting and the mirror
@@ -98,6 +103,9 @@ class Mapper {
   // Per 4³ brick, its voxels that are solid or not known yet, and per super brick (4³ bricks), its
   // bricks not at 0 (64 each at the start): the cast passes over those at 0 (dda::Bricks).
   BigBuffer<std::uint8_t> brick_count_, super_count_;
+  // Per brick, its voxels a ray may visit that are not known yet, | kAllSolid if it is all solid:
+  // a ray whose bricks are all at 0 is not walked (dda::Caster::quiet).
+  BigBuffer<std::uint8_t> unknown_;
   dda::Bricks bricks_;
   std::vector<std::uint32_t> pending_;  // world index | occupied << 31
   std::vector<std::pair<std::uint64_t, std::uint32_t>> sorted_;  // (Morton code of the key, entry)
