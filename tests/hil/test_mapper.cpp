@@ -78,7 +78,7 @@ namespace {
 // known and free, as in a mission's explored space.
 struct CastGrid {
   planner::GridGeometry g;
-  std::vector<unsigned char> cells, bricked;  // linear and brick-major
+  std::vector<unsigned char> cells;
   std::vector<std::uint8_t> count, super_count;
   dda::Bricks bricks;
   std::size_t clear_bricks = 0, clear_supers = 0;
@@ -120,10 +120,6 @@ struct CastGrid {
     for (std::uint8_t c : super_count) clear_supers += c == 0;
     bricks.count = count.data();
     bricks.super_count = super_count.data();
-    bricked.assign(bricks.cells(), 1);
-    for (int z = 0; z < g.nz; ++z)
-      for (int y = 0; y < g.ny; ++y)
-        for (int x = 0; x < g.nx; ++x) bricked[bricks.bricked(x, y, z)] = cells[g.index(x, y, z)];
   }
 };
 }  // namespace
@@ -131,7 +127,6 @@ struct CastGrid {
 // The cast's brick skipping is exact: passing over the bricks that are known and free gives the
 // visits (in order) and the voxel count of the voxel-by-voxel walk, on rays of every kind (random,
 // along axes and diagonals, which tie, from voxel faces and corners, and ending in open space).
-// So does the cast over the brick-major layout (the mapper's), its indices turned back to voxels.
 TEST(Lidar, CastOverBricksIsTheVoxelWalk) {
   for (unsigned seed = 1; seed <= 4; ++seed) {
     const CastGrid w(seed);
@@ -166,22 +161,13 @@ TEST(Lidar, CastOverBricksIsTheVoxelWalk) {
       const Vec3 origin = w.g.origin + (Vec3(x, y, z) + f) * w.g.resolution;
       for (double range : {20.0, 2.1}) {
         for (const Vec3& u : dirs) {
-          std::vector<long> plain, skipped, brick_major;
+          std::vector<long> plain, skipped;
           const std::size_t n_plain = dda::cast(
               w.g, w.cells.data(), 1, origin, u, range, [&](long i, bool) { plain.push_back(i); }, 2);
           const std::size_t n_skip = dda::cast(
               w.g, w.cells.data(), 1, origin, u, range, [&](long i, bool) { skipped.push_back(i); }, 2, &w.bricks);
-          const std::size_t n_major =
-              dda::BrickCaster(w.g, w.bricked.data(), 1, origin, range, 2, &w.bricks).ray(u, [&](long i, bool solid) {
-                int vx, vy, vz;
-                w.bricks.coords(static_cast<std::size_t>(i), &vx, &vy, &vz);
-                brick_major.push_back(static_cast<long>(w.g.index(vx, vy, vz)));
-                EXPECT_EQ(solid, (w.bricked[static_cast<std::size_t>(i)] & 1) != 0);
-              });
           ASSERT_EQ(n_plain, n_skip) << seed << " " << origin.transpose() << " / " << u.transpose();
           ASSERT_EQ(plain, skipped) << seed << " " << origin.transpose() << " / " << u.transpose();
-          ASSERT_EQ(n_plain, n_major) << seed << " " << origin.transpose() << " / " << u.transpose();
-          ASSERT_EQ(plain, brick_major) << seed << " " << origin.transpose() << " / " << u.transpose();
           ++rays;
           long_rays += n_plain > 24;
           visits += plain.size();
@@ -212,21 +198,20 @@ TEST(Lidar, AQuietRayVisitsNothing) {
         for (int y = y0; y < std::min(w.g.ny, y0 + 6); ++y)
           for (int x = x0; x < std::min(w.g.nx, x0 + 6); ++x) cells[w.g.index(x, y, z)] &= 1;
     }
-    std::vector<unsigned char> major(w.bricks.cells(), 3);
-    std::vector<std::uint8_t> unknown(major.size() / dda::Bricks::kCell, 0), solid(unknown.size(), 0);
+    std::vector<std::uint8_t> unknown(static_cast<std::size_t>(w.bricks.nx) * w.bricks.ny * w.bricks.nz, 0),
+        open(unknown.size(), 0);
     auto free_at = [&](int x, int y, int z) { return w.g.in_bounds(x, y, z) && !(cells[w.g.index(x, y, z)] & 1); };
     for (int z = 0; z < w.g.nz; ++z)
       for (int y = 0; y < w.g.ny; ++y)
         for (int x = 0; x < w.g.nx; ++x) {
           const unsigned char c = cells[w.g.index(x, y, z)];
-          major[w.bricks.bricked(x, y, z)] = c;
+          open[w.bricks.brick_of(x, y, z)] += !(c & 1);
           const bool wall = (c & 1) && (free_at(x - 1, y, z) || free_at(x + 1, y, z) || free_at(x, y - 1, z) ||
                                         free_at(x, y + 1, z) || free_at(x, y, z - 1) || free_at(x, y, z + 1));
           if ((!(c & 1) || wall) && !(c & 2)) ++unknown[w.bricks.brick_of(x, y, z)];
         }
-    for (std::size_t i = 0; i < major.size(); ++i) solid[i / dda::Bricks::kCell] += major[i] & 1;
     for (std::size_t b = 0; b < unknown.size(); ++b)
-      if (solid[b] == dda::Bricks::kCell) unknown[b] |= dda::BrickCaster::kAllSolid;
+      if (open[b] == 0) unknown[b] |= dda::Caster::kAllSolid;
     for (int o = 0; o < 80; ++o) {
       int x, y, z;
       do {
@@ -236,7 +221,7 @@ TEST(Lidar, AQuietRayVisitsNothing) {
       const Vec3 f = o % 4 == 0 ? Vec3::Zero() : Vec3(rng.uniform01(), rng.uniform01(), rng.uniform01());
       const Vec3 origin = w.g.origin + (Vec3(x, y, z) + f) * w.g.resolution;
       for (double range : {20.0, 3.1}) {
-        const dda::BrickCaster caster(w.g, major.data(), 1, origin, range, 2, &w.bricks);
+        const dda::Caster caster(w.g, cells.data(), 1, origin, range, 2, &w.bricks);
         const int radius = caster.clear_radius(unknown.data(), 8);
         cubes += radius > 0;
         for (int r = 0; r < 200; ++r) {

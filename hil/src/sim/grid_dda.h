@@ -99,22 +99,6 @@ struct Bricks {
     return static_cast<std::size_t>(x) +
            static_cast<std::size_t>(nx) * (static_cast<std::size_t>(y) + static_cast<std::size_t>(ny) * static_cast<std::size_t>(z));
   }
-  // The brick-major layout (Caster<true>): voxel (x, y, z) at 64 · brick_of(x, y, z) + its place in
-  // the brick, x fastest. A brick is one 64-byte cache line, so a ray reads a line per brick it
-  // crosses instead of one per voxel along y and z (the cast's loads missed the cache: a third of
-  // its time). Voxels of bricks partly outside the grid pad the layout.
-  static constexpr int kCell = kEdge * kEdge * kEdge;
-  std::size_t cells() const { return static_cast<std::size_t>(kCell) * nx * ny * nz; }
-  static int local(int x, int y, int z) { return (x & (kEdge - 1)) | (y & (kEdge - 1)) << kShift | (z & (kEdge - 1)) << (2 * kShift); }
-  std::size_t bricked(int x, int y, int z) const { return kCell * brick_of(x, y, z) + static_cast<std::size_t>(local(x, y, z)); }
-  void coords(std::size_t bricked_index, int* x, int* y, int* z) const {
-    const std::size_t b = bricked_index / kCell;
-    const int l = static_cast<int>(bricked_index % kCell);
-    const std::size_t bxy = static_cast<std::size_t>(nx) * ny;
-    *x = static_cast<int>(b % nx) << kShift | (l & (kEdge - 1));
-    *y = static_cast<int>((b % bxy) / nx) << kShift | ((l >> kShift) & (kEdge - 1));
-    *z = static_cast<int>(b / bxy) << kShift | l >> (2 * kShift);
-  }
 };
 
 // A ray from `o` (inside the grid) along the unit direction `u` up to `range` metres, over a dense
@@ -134,16 +118,11 @@ struct Bricks {
 // O(range / resolution) voxel steps without bricks; with them, one step per brick or super brick
 // passed over, and a few dozen operations to go up or down a level. A Caster holds what the rays
 // of one scan share (the origin); cast() is one ray.
-//
-// BrickMajor: `cells` is in the brick-major layout of `bricks` (Bricks::bricked, which must be
-// given), and the indices passed to visit are in it; the voxels visited, their order and the
-// count are the linear layout's (tested).
-template <bool BrickMajor>
-class BasicCaster {
+class Caster {
  public:
   // The rays' common part: the origin's voxel and its place in it, the range, the strides.
-  BasicCaster(const GridGeometry& g, const unsigned char* cells, unsigned char solid_mask, const Vec3& o, double range,
-              unsigned char quiet_mask = 0, const Bricks* bricks = nullptr)
+  Caster(const GridGeometry& g, const unsigned char* cells, unsigned char solid_mask, const Vec3& o, double range,
+         unsigned char quiet_mask = 0, const Bricks* bricks = nullptr)
       : cells_(cells), solid_mask_(solid_mask), quiet_mask_(quiet_mask), bricks_(bricks) {
     const Vec3 q = (o - g.origin) / g.resolution;
     for (int k = 0; k < 3; ++k) {
@@ -153,14 +132,9 @@ class BasicCaster {
       above_[k] = f + 1.0 - q[k];
     }
     end_ = fixed(range / g.resolution);
-    if constexpr (BrickMajor) {  // within a brick
-      stride_[0] = 1, stride_[1] = Bricks::kEdge, stride_[2] = Bricks::kEdge * Bricks::kEdge;
-      idx0_ = static_cast<long>(bricks->bricked(v0_[0], v0_[1], v0_[2]));
-    } else {
-      stride_[0] = 1, stride_[1] = g.nx, stride_[2] = static_cast<long>(g.nx) * g.ny;
-      idx0_ = v0_[0] * stride_[0] + v0_[1] * stride_[1] + v0_[2] * stride_[2];
-    }
-    if (bricks && bricks->count) {
+    stride_[0] = 1, stride_[1] = g.nx, stride_[2] = static_cast<long>(g.nx) * g.ny;
+    idx0_ = v0_[0] * stride_[0] + v0_[1] * stride_[1] + v0_[2] * stride_[2];
+    if (bricks) {
       bstride_[1] = bricks->nx, bstride_[2] = static_cast<long>(bricks->nx) * bricks->ny;
       sstride_[1] = bricks->snx, sstride_[2] = static_cast<long>(bricks->snx) * bricks->sny;
       bidx0_ = static_cast<long>(bricks->brick_of(v0_[0], v0_[1], v0_[2]));
@@ -216,8 +190,7 @@ class BasicCaster {
   long idx0_ = 0, bidx0_ = 0, sidx0_ = 0;
 };
 
-template <bool BrickMajor>
-int BasicCaster<BrickMajor>::clear_radius(const std::uint8_t* unknown, int max_radius) const {
+inline int Caster::clear_radius(const std::uint8_t* unknown, int max_radius) const {
   if (unknown[bidx0_] != 0) return -1;
   const int b0[3] = {v0_[0] >> Bricks::kShift, v0_[1] >> Bricks::kShift, v0_[2] >> Bricks::kShift};
   const int nb[3] = {bricks_->nx, bricks_->ny, bricks_->nz};
@@ -237,8 +210,7 @@ int BasicCaster<BrickMajor>::clear_radius(const std::uint8_t* unknown, int max_r
   return max_radius;
 }
 
-template <bool BrickMajor>
-bool BasicCaster<BrickMajor>::quiet(const Vec3& u, const std::uint8_t* unknown, int radius) const {
+inline bool Caster::quiet(const Vec3& u, const std::uint8_t* unknown, int radius) const {
   constexpr int kM = Bricks::kEdge - 1;
   long bidx = bidx0_;
   if (unknown[bidx] != 0) return false;  // the origin's brick (free there, so not all solid)
@@ -304,8 +276,6 @@ bool BasicCaster<BrickMajor>::quiet(const Vec3& u, const std::uint8_t* unknown, 
   }
 }
 
-using Caster = BasicCaster<false>;
-using BrickCaster = BasicCaster<true>;
 
 template <typename Visit>
 inline std::size_t cast(const GridGeometry& g, const unsigned char* cells, unsigned char solid_mask, const Vec3& o,
@@ -314,11 +284,9 @@ inline std::size_t cast(const GridGeometry& g, const unsigned char* cells, unsig
   return Caster(g, cells, solid_mask, o, range, quiet_mask, bricks).ray(u, visit);
 }
 
-template <bool BrickMajor>
 template <typename Visit>
-std::size_t BasicCaster<BrickMajor>::ray(const Vec3& u, Visit&& visit) const {
+std::size_t Caster::ray(const Vec3& u, Visit&& visit) const {
   constexpr int kE = Bricks::kEdge, kS = Bricks::kShift, kM = kE - 1;
-  constexpr long kCellsPerBrick = Bricks::kCell;
   const unsigned char* cells = cells_;
   const unsigned char solid_mask = solid_mask_, quiet_mask = quiet_mask_;
   const Bricks* bricks = bricks_;
@@ -338,10 +306,6 @@ std::size_t BasicCaster<BrickMajor>::ray(const Vec3& u, Visit&& visit) const {
   const std::uint8_t* super_count = bricks ? bricks->super_count : nullptr;
   const long bstep[3] = {dir[0], dir[1] * bstride_[1], dir[2] * bstride_[2]};
   const long sstep[3] = {dir[0], dir[1] * sstride_[1], dir[2] * sstride_[2]};
-  // Brick-major: a voxel step that enters the next brick moves the index on by a brick, less the
-  // edge it crossed within the last one.
-  const long cross[3] = {kCellsPerBrick * bstep[0] - kE * step[0], kCellsPerBrick * bstep[1] - kE * step[1],
-                         kCellsPerBrick * bstep[2] - kE * step[2]};
   const T bd[3] = {kE * d[0], kE * d[1], kE * d[2]};  // between brick faces
   const T sd[3] = {kE * bd[0], kE * bd[1], kE * bd[2]};
   // One level up: the next crossing of a face of the larger cell along each axis is the crossing
@@ -374,15 +338,13 @@ std::size_t BasicCaster<BrickMajor>::ray(const Vec3& u, Visit&& visit) const {
   };
   // One cell along axis k at a level (the voxels, or the bricks): its coordinate c, index i and
   // next crossing tk move on; true if that entered a new cell of the level above (every fourth)
-  // whose count is 0. `voxel`: the voxel level (where the brick-major index jumps between bricks).
+  // whose count is 0.
   auto advance = [&](int k, int& c, long& i, T& tk, const long* steps, const T* deltas, long& up_i,
-                     const long* up_steps, const std::uint8_t* up_count, bool voxel) {
+                     const long* up_steps, const std::uint8_t* up_count) {
     c += dir[k];
     i += steps[k];
     tk += deltas[k];
-    if ((c & kM) != first[k]) return false;
-    if (BrickMajor && voxel) i += cross[k];
-    if (!up_count) return false;
+    if ((c & kM) != first[k] || !up_count) return false;
     up_i += up_steps[k];
     return up_count[up_i] == 0;
   };
@@ -420,11 +382,11 @@ std::size_t BasicCaster<BrickMajor>::ray(const Vec3& u, Visit&& visit) const {
         const bool z_first = tz <= m;
         if ((z_first ? tz : m) > end) break;
         if (z_first) {
-          clear = advance(2, z, idx, tz, step, d, bidx, bstep, count, true);
+          clear = advance(2, z, idx, tz, step, d, bidx, bstep, count);
         } else if (x_first) {
-          clear = advance(0, x, idx, tx, step, d, bidx, bstep, count, true);
+          clear = advance(0, x, idx, tx, step, d, bidx, bstep, count);
         } else {
-          clear = advance(1, y, idx, ty, step, d, bidx, bstep, count, true);
+          clear = advance(1, y, idx, ty, step, d, bidx, bstep, count);
         }
         if (clear) break;
       }
@@ -452,15 +414,15 @@ std::size_t BasicCaster<BrickMajor>::ray(const Vec3& u, Visit&& visit) const {
           if (z_first) {
             axis = 2, at = tbz;
             if (at > end) break;
-            super_clear = advance(2, bz, bidx, tbz, bstep, bd, sidx, sstep, super_count, false);
+            super_clear = advance(2, bz, bidx, tbz, bstep, bd, sidx, sstep, super_count);
           } else if (x_first) {
             axis = 0, at = tbx;
             if (at > end) break;
-            super_clear = advance(0, bx, bidx, tbx, bstep, bd, sidx, sstep, super_count, false);
+            super_clear = advance(0, bx, bidx, tbx, bstep, bd, sidx, sstep, super_count);
           } else {
             axis = 1, at = tby;
             if (at > end) break;
-            super_clear = advance(1, by, bidx, tby, bstep, bd, sidx, sstep, super_count, false);
+            super_clear = advance(1, by, bidx, tby, bstep, bd, sidx, sstep, super_count);
           }
           if (super_clear || count[bidx] != 0) break;
         }
@@ -499,10 +461,7 @@ std::size_t BasicCaster<BrickMajor>::ray(const Vec3& u, Visit&& visit) const {
     }
     // Into the voxels of brick b, entered by the crossing (at, axis).
     down(b, tb, d, at, axis, v, t, 0);
-    if constexpr (BrickMajor)
-      idx = kCellsPerBrick * bidx + Bricks::local(v[0], v[1], v[2]);
-    else
-      idx = v[0] * stride[0] + v[1] * stride[1] + v[2] * stride[2];
+    idx = v[0] * stride[0] + v[1] * stride[1] + v[2] * stride[2];
     level = 0;
   }
 }

@@ -35,27 +35,25 @@ Mapper::Mapper(const World& world, const LidarConfig& lidar)
   const auto& g = world.grid();
   constexpr std::uint8_t kFull = 1 << (3 * dda::Bricks::kShift);
   bricks_.nx = dda::Bricks::over(g.nx), bricks_.ny = dda::Bricks::over(g.ny), bricks_.nz = dda::Bricks::over(g.nz);
-  // Brick-major; the padding of the bricks on the grid's far faces is solid (no ray reaches it:
-  // the grid's outer layer stops them).
-  mirror_.assign(bricks_.cells(), World::kSolid);
+  mirror_.assign(g.voxel_count(), 0);
   const std::uint8_t* c = world.cells();
-  for (int z = 0; z < g.nz; ++z)
-    for (int y = 0; y < g.ny; ++y)
-      for (int x = 0; x < g.nx; ++x) mirror_[bricks_.bricked(x, y, z)] = c[g.index(x, y, z)] & World::kSolid;
+  for (std::size_t i = 0; i < mirror_.size(); ++i) mirror_[i] = c[i] & World::kSolid;
   // Per brick, the voxels a ray may visit (free, or a wall: solid with a free face neighbour), all
-  // unknown yet, and whether all of it is solid (its padding counted as solid).
-  const std::size_t n_bricks = bricks_.cells() / dda::Bricks::kCell;
+  // unknown yet, and whether all of it is solid (the part of a brick outside the grid counts as
+  // solid: the grid's solid outer layer stops every ray before it).
+  const std::size_t n_bricks = static_cast<std::size_t>(bricks_.nx) * bricks_.ny * bricks_.nz;
   unknown_.assign(n_bricks, 0);
-  std::vector<std::uint8_t> solid(n_bricks, 0);
-  for (std::size_t i = 0; i < mirror_.size(); ++i) solid[i / dda::Bricks::kCell] += (mirror_[i] & World::kSolid) != 0;
+  std::vector<std::uint8_t> open(n_bricks, 0);  // voxels in the grid and free
   for (int z = 0; z < g.nz; ++z)
     for (int y = 0; y < g.ny; ++y)
       for (int x = 0; x < g.nx; ++x) {
         const std::uint8_t cell = c[g.index(x, y, z)];
-        if (!(cell & World::kSolid) || (cell & World::kSurface)) ++unknown_[bricks_.brick_of(x, y, z)];
+        const std::size_t b = bricks_.brick_of(x, y, z);
+        if (!(cell & World::kSolid) || (cell & World::kSurface)) ++unknown_[b];
+        open[b] += !(cell & World::kSolid);
       }
   for (std::size_t b = 0; b < n_bricks; ++b)
-    if (solid[b] == dda::Bricks::kCell) unknown_[b] |= dda::BrickCaster::kAllSolid;
+    if (open[b] == 0) unknown_[b] |= dda::Caster::kAllSolid;
   bricks_.snx = dda::Bricks::over(bricks_.nx), bricks_.sny = dda::Bricks::over(bricks_.ny),
   bricks_.snz = dda::Bricks::over(bricks_.nz);
   brick_count_.assign(static_cast<std::size_t>(bricks_.nx) * static_cast<std::size_t>(bricks_.ny) *
@@ -80,13 +78,12 @@ const ScanStats& Mapper::scan(const Vec3& origin, const Eigen::Matrix3d& attitud
   const auto& g = world_.grid();
   int ox, oy, oz;
   g.voxel_of(origin, &ox, &oy, &oz);
-  if (!origin.allFinite() || !g.in_bounds(ox, oy, oz) || (mirror_[bricks_.bricked(ox, oy, oz)] & World::kSolid))
-    return last_;
+  if (!origin.allFinite() || !g.in_bounds(ox, oy, oz) || (mirror_[g.index(ox, oy, oz)] & World::kSolid)) return last_;
   const double t0 = cpu_ms();
   pending_.clear();
   std::uint8_t* m = mirror_.data();
   std::size_t visited = 0;
-  const dda::BrickCaster caster(g, m, World::kSolid, origin, lidar_.config().range, kKnown, &bricks_);
+  const dda::Caster caster(g, m, World::kSolid, origin, lidar_.config().range, kKnown, &bricks_);
   std::uint8_t* unknown = unknown_.data();
   std::size_t quiet = 0;
   // Beyond the range, every ray is answered by the cube.
@@ -98,12 +95,12 @@ const ScanStats& Mapper::scan(const Vec3& origin, const Eigen::Matrix3d& attitud
       ++quiet;
       continue;
     }
-    visited += caster.ray(u, [&](long idx, bool solid) {  // a voxel not known yet (brick-major index)
+    visited += caster.ray(u, [&](long idx, bool solid) {  // a voxel not known yet
       m[idx] |= kKnown;
+      pending_.push_back(static_cast<std::uint32_t>(idx) | (solid ? 0x80000000u : 0u));
       int x, y, z;
-      bricks_.coords(static_cast<std::size_t>(idx), &x, &y, &z);
-      pending_.push_back(g.index(x, y, z) | (solid ? 0x80000000u : 0u));
-      const std::size_t brick = static_cast<std::size_t>(idx) / dda::Bricks::kCell;
+      g.coords(static_cast<std::uint32_t>(idx), &x, &y, &z);
+      const std::size_t brick = bricks_.brick_of(x, y, z);
       --unknown[brick];  // a voxel a ray may visit (the only kind one does), known now
       // One voxel fewer to know in its brick; a brick known and free, one fewer in its super brick.
       if (!solid && --brick_count_[brick] == 0)

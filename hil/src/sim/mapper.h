@@ -27,10 +27,8 @@
 // its voxels a ray may visit (free, or a wall) not known yet, answers most of them with a walk
 // over bricks only, or none (dda::Caster::quiet, exact: tested). On the default missions 84–92 %
 // of the rays are answered so, and the cast's CPU time over a mission halves (stope-incline seed
-// 1: 1.40 → 0.82 s; hall-cluttered 3.8 → 1.9 s). The mirror is brick-major (dda::BrickCaster: a brick is a cache
-// line; the cast 3.3 → 2.9 ms a scan on `tape world info stope-incline`'s flight). Memory: 1 byte
-// per world voxel (the grid padded to whole bricks), 1/64 and 1/4096 of that for the counts, plus
-// the tree.
+// 1: 1.40 → 0.82 s; hall-cluttered 3.8 → 1.9 s). Memory: 1 byte per world voxel, 2/64 and
+// 1/4096 of that for the counts, plus the tree.
 #pragma once
 
 #include <cstddef>
@@ -80,11 +78,7 @@ class Mapper {
   const World& world() const { return world_; }
 
   // The mirror: has the tree been told about this world voxel?
-  bool known(std::uint32_t world_index) const {
-    int x, y, z;
-    world_.grid().coords(world_index, &x, &y, &z);
-    return (mirror_[bricks_.bricked(x, y, z)] & kKnown) != 0;
-  }
+  bool known(std::uint32_t world_index) const { return (mirror_[world_index] & kKnown) != 0; }
   std::size_t known_voxels() const { return known_; }
   // Share of the world's observable voxels the tree knows (from the mirror, O(1)).
   double explored_fraction() const;
@@ -99,7 +93,7 @@ class Mapper {
   const World& world_;
   Lidar lidar_;
   std::unique_ptr<octomap::OcTree> tree_;
-  BigBuffer<std::uint8_t> mirror_;  // brick-major (dda::Bricks::bricked)
+  BigBuffer<std::uint8_t> mirror_;
   // Per 4³ brick, its voxels that are solid or not known yet, and per super brick (4³ bricks), its
   // bricks not at 0 (64 each at the start): the cast passes over those at 0 (dda::Bricks).
   BigBuffer<std::uint8_t> brick_count_, super_count_;
