@@ -232,9 +232,10 @@ int run_info(const WorldCmd& o) {
     std::printf("flight: home -> farthest point -> home, %.1f m, %zu scans every %.2f m, %zu tether steps of 0.1 m\n",
                 2 * lm.l_max, scans.size(), o.scan_every, steps.size());
     std::printf("lidar %zu rays, range %.1f m: %.2f ms CPU per scan + mapping (median %.2f, p90 %.2f, max %.2f): cast %.2f, tree %.2f; "
-                "%.0f tree updates per scan (first scan %.0f)\n",
+                "%.0f tree updates per scan (first scan %.0f); %.0f %% of the rays not walked (nothing new on them)\n",
                 mapper.lidar().ray_count(), lc.range, mean(scan_ms), percentile(scan_ms, 0.5), percentile(scan_ms, 0.9),
-                percentile(scan_ms, 1.0), mean(cast_ms), mean(tree_ms), mean(updates), updates.empty() ? 0.0 : updates[0]);
+                percentile(scan_ms, 1.0), mean(cast_ms), mean(tree_ms), mean(updates), updates.empty() ? 0.0 : updates[0],
+                mapper.total().rays ? 100.0 * static_cast<double>(mapper.total().quiet_rays) / static_cast<double>(mapper.total().rays) : 0.0);
     std::printf("ingest (add_changes + apply into the planner map): %.2f ms CPU per scan; tree %zu nodes, %.1f MB\n", mean(ingest_ms),
                 mapper.tree().size(), static_cast<double>(mapper.tree().memoryUsage()) / 1e6);
     std::printf("true tether: %.2f us CPU per step (p99 %.1f, max %.1f), %.1f checks per step; at the farthest point %.2f m "
