@@ -276,7 +276,6 @@ inline bool Caster::quiet(const Vec3& u, const std::uint8_t* unknown, int radius
   }
 }
 
-
 template <typename Visit>
 inline std::size_t cast(const GridGeometry& g, const unsigned char* cells, unsigned char solid_mask, const Vec3& o,
                         const Vec3& u, double range, Visit&& visit, unsigned char quiet_mask = 0,

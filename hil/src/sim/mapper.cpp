@@ -6,6 +6,8 @@
 #include <cmath>
 #include <ctime>
 
+#include "tape/rt/assert.h"
+
 namespace tape::hil {
 
 namespace {
@@ -101,6 +103,7 @@ const ScanStats& Mapper::scan(const Vec3& origin, const Eigen::Matrix3d& attitud
       int x, y, z;
       g.coords(static_cast<std::uint32_t>(idx), &x, &y, &z);
       const std::size_t brick = bricks_.brick_of(x, y, z);
+      TAPE_DASSERT((unknown[brick] & ~dda::Caster::kAllSolid) != 0);  // rays visit only the voxels counted
       --unknown[brick];  // a voxel a ray may visit (the only kind one does), known now
       // One voxel fewer to know in its brick; a brick known and free, one fewer in its super brick.
       if (!solid && --brick_count_[brick] == 0)
