@@ -302,14 +302,19 @@ bool Engine<T>::build_neighbours() {
     }
   // For each node the k cheapest others, by (cost, index): insertion into a sorted list, O(n²)
   // reads plus O(k) per insertion.
+  // The scan compares in T against the list's last cost held in T (T to double is exact and
+  // keeps the order, so the lists are the same as by comparing doubles).
   for (int i = 0; i < n_; ++i) {
     std::int32_t* nb = st_.neigh + static_cast<std::ptrdiff_t>(i) * k_;
     double* nc = ncost_ + static_cast<std::ptrdiff_t>(i) * k_;
+    const T* row = cost_ + static_cast<std::ptrdiff_t>(i) * n_;
     int size = 0;
+    T worst = big;  // nc[k_ - 1] once the list is full
     for (int j = 0; j < n_; ++j) {
+      const T dt = row[j];
+      if (size == k_ && !(dt < worst)) continue;
       if (j == i) continue;
-      const double d = c(i, j);
-      if (size == k_ && !(d < nc[k_ - 1])) continue;
+      const double d = static_cast<double>(dt);
       int p = size < k_ ? size++ : k_ - 1;
       while (p > 0 && d < nc[p - 1]) {
         nc[p] = nc[p - 1];
@@ -318,6 +323,7 @@ bool Engine<T>::build_neighbours() {
       }
       nc[p] = d;
       nb[p] = j;
+      if (size == k_) worst = static_cast<T>(nc[k_ - 1]);
     }
   }
   return true;
@@ -577,7 +583,10 @@ bool Engine<T>::kick() {
     const int p = static_cast<int>(rng_.below(static_cast<std::uint32_t>(n_)));
     const int l1 = 1 + static_cast<int>(rng_.below(static_cast<std::uint32_t>(lmax)));
     const int l2 = 1 + static_cast<int>(rng_.below(static_cast<std::uint32_t>(lmax)));
-    auto at = [&](int off) { return tour_[(p + off) % n_]; };
+    // Positions wrap by one subtraction, not a division per element: p < n and every offset
+    // here is at most l1 + l2 + 1 < n (a division each was ~1 % of a mission's CPU).
+    const auto wrap = [this](int q) { return q >= n_ ? q - n_ : q; };
+    auto at = [&](int off) { return tour_[wrap(p + off)]; };
     const int a = at(0), b1 = at(1), bl = at(l1), c1 = at(l1 + 1), cl = at(l1 + l2),
               d = at(l1 + l2 + 1);
     if (fixed(a, b1) || fixed(bl, c1) || fixed(cl, d)) continue;
@@ -585,10 +594,11 @@ bool Engine<T>::kick() {
     std::int32_t* buf = st_.scratch;
     for (int i = 0; i < l2; ++i) buf[i] = at(l1 + 1 + i);
     for (int i = 0; i < l1; ++i) buf[l2 + i] = at(1 + i);
+    int q = wrap(p + 1);
     for (int i = 0; i < l1 + l2; ++i) {
-      const int q = (p + 1 + i) % n_;
       tour_[q] = buf[i];
       pos_[buf[i]] = q;
+      if (++q == n_) q = 0;
     }
     cur_ += delta;
     push(a), push(b1), push(bl), push(c1), push(cl), push(d);
