@@ -163,7 +163,7 @@ TEST(Mission, TheTetherReserveIsKept) {
 // 266 m out): a breadcrumb the map's erosion had swallowed could not come off the retrace.
 // Since the worlds' calibration (stop 21) this seed ends with the true tether holding 18.7 m in
 // a three-vertex fold round a one-voxel knob on the tunnel's mouth, which the planner's model
-// released; most likely the truth is stuck there (hil/README.md, "Stop 21"). So the planner's
+// released; most likely the truth is stuck there (hil/STUDY_LOG.md, "Stop 21"). So the planner's
 // own tether is asserted home.
 TEST(Mission, TheWayHomeIsNoLongerThanTheWayOut) {
   MissionConfig c;

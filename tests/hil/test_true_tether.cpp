@@ -182,7 +182,7 @@ TEST(TrueTether, BoundedWorkAndSettle) {
 // with free ends — a short pillar, a bar, a shelf — some flights do not unwind: 43 of 200 without
 // the release of folds over runs of vertices, 26 of 200 with it. A taut string in 3D is a local
 // minimum that depends on its history, and whether those are that or errors of the true tether
-// is not settled; see hil/README.md.)
+// is not settled; see hil/STUDY_LOG.md.)
 TEST(TrueTether, EveryFlightFlownBackUnwindsCompletely) {
   const double res = 0.25;
   auto w = tape::test::box_world(Vec3(12, 12, 5), res, Vec3(1, 1, 1),
@@ -295,7 +295,7 @@ TEST(TrueTether, PillarHallsAgainstTheExactTautString) {
   std::printf("truth vs exact taut string, %d pillar halls: error mean %.2f %%, max %.2f %%, min %+.3f m\n", n,
               100 * sum_rel / n, 100 * max_rel, min_err);
   // Measured: mean +2.5 %, max +5.3 % (contacts held on the faces next to a corner, each holding
-  // the other; slides along the world axes bring it to +0.05 %, but were not kept: hil/README.md).
+  // the other; slides along the world axes bring it to +0.05 %, but were not kept: hil/STUDY_LOG.md).
   EXPECT_LE(sum_rel / n, 0.04);
   EXPECT_LE(max_rel, 0.08);
 }
@@ -305,7 +305,7 @@ TEST(TrueTether, PillarHallsAgainstTheExactTautString) {
 // 25 m more than the planner's model, which let go. Here the rock within a metre of that vertex
 // (the truth's voxels, copied into a box world so that no world generator is involved: read off
 // the built world, the case came off on x86-64 but not on aarch64, whose generator then built a
-// different world; hil/README.md, stop 25) and the string's two legs,
+// different world; hil/STUDY_LOG.md, stop 25) and the string's two legs,
 // cut to 2 m along their directions. Without the detours the vertex stays; with them a move of
 // one voxel sweeps free area and frees the chord triangle, and the string straightens.
 TEST(TrueTether, AVertexInAStepOfTheRockComesOff) {

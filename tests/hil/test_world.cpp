@@ -304,7 +304,7 @@ TEST(World, HomeNearAWallStartsGeodesicsFromXi) {
 // it replaces, on segments between random points of a world with holes, with ends inside, on the
 // grid's outer layer and outside it; and the walks' power-of-two scaling is the division's double.
 // (Random segments almost never meet an exact tie between two crossings: that the tie rules agree
-// to the bit is checked by flying the same missions with both, hil/README.md stop 24.)
+// to the bit is checked by flying the same missions with both, hil/STUDY_LOG.md stop 24.)
 TEST(World, FastSegmentTestAnswersAsTheCheckedWalk) {
   const World& w = builtin("stope-narrow");
   const auto& g = w.grid();

@@ -191,7 +191,7 @@ TEST(TetherVsTruth, ChordOnlyAlgorithmJumps) {
 // vertices sweep only free area), but a few per cent long on these exact boxes, where vertices
 // come to rest in pairs on the faces next to a corner and hold each other (measured: mean 2.5 %,
 // max 7.6 %). On the voxel maps of the missions it tracks the simulator's truth where the contacts
-// model keeps stuck contacts (hil/README.md).
+// model keeps stuck contacts (hil/STUDY_LOG.md).
 TEST(TetherVsTruth, StringPullNeverShorter) {
   const Summary s = pillar_summary(1, 4 * test::kSampleScale, TetherConfig{});
   s.print("string pull vs exact, pillar halls");

@@ -111,7 +111,7 @@ bool TrueTether::slide(std::size_t i, int* budget) {
   // rounding; a contact could then neither slide nor be released and stayed on a rock corner for
   // the rest of a mission. So it steps kPushOff voxels away along each axis where one side is
   // blocked and the other is not, checked as any move is. With it the true tether and the model
-  // disagree at the end in 2 of 48 missions, not 6 (hil/README.md).
+  // disagree at the end in 2 of 48 missions, not 6 (hil/STUDY_LOG.md).
   if (*budget > 1) {
     const double d = kPushOff * space_.resolution();
     Vec3 y = p_[i];

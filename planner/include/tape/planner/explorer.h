@@ -69,10 +69,10 @@ struct ExplorerConfig {
   double k1 = 1.0, k2 = 7.0, k3 = 1.0, k4 = 10.0;
   double l_max = 1e9;
   // The share of l_max the plans keep in reserve, for the model's error against the real string
-  // (up to ~1 % of L_MAX here, hil/README.md stop 32): paths, goals and viewpoints are judged
+  // (up to ~1 % of L_MAX here, hil/STUDY_LOG.md stop 32): paths, goals and viewpoints are judged
   // against plan_limit() = (1 − reserve) · l_max, while the return for the tether (objective (2)
   // broken) stays at l_max. 0 (the default): the paper's planner, which plans up to l_max. (A 2 %
-  // reserve was not better in the study: 30 of 32 TAPE runs within L_MAX; hil/README.md stop 32.)
+  // reserve was not better in the study: 30 of 32 TAPE runs within L_MAX; hil/STUDY_LOG.md stop 32.)
   double tether_reserve = 0.0;
   std::uint64_t seed = 1;
   double arrive_radius = 0.5;   // a goal counts as reached this close, metres

@@ -124,7 +124,7 @@ bool fold_run_holds_nothing(const Vec3& a, const Vec3* run, int n, const Vec3& b
 }
 
 // The run rule's size, one for the planner's model and the simulator's truth (measured as a
-// pair, hil/README.md): runs of up to kFoldRunMax vertices within kFoldRunExtent voxels of their
+// pair, hil/STUDY_LOG.md): runs of up to kFoldRunMax vertices within kFoldRunExtent voxels of their
 // centroid. Probe reach ½ voxel (as the one-vertex rule), inset ¼ voxel.
 constexpr std::size_t kFoldRunMax = 6;
 constexpr double kFoldRunExtent = 4.0;

@@ -81,7 +81,7 @@ struct GlobalConfig {
   // since stop 28, with LocalConfig::tight_chords and TetherConfig::pull_push_off: alone it broke
   // L_MAX or came home wound in 3 of 72 TAPE missions on the three small worlds (seeds 1–24),
   // from far corners where no retrace could be built; with those two, 0 of 72 and 0 of 8 on
-  // stope-large (hil/README.md, stops 26–28). ≤ 0: by identity only.
+  // stope-large (hil/STUDY_LOG.md, stops 26–28). ≤ 0: by identity only.
   double goal_hold_radius = 2.0;
   double goal_hysteresis_share = 0.03;
   // kBiggest keeps its last goal (found as above) while it is in the set, as a greedy frontier
