@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -34,6 +35,7 @@ struct SimOptions {
   std::string write_fc_config;
   std::string fc_can = "none";
   std::string fc_histograms = "tape-fc-histograms.json";
+  bool study_worker = false;  // tape study's worker: exit without tearing the mission down
 };
 
 void print_progress(const std::string& label, double explored, double t, const char* state) {
@@ -157,6 +159,14 @@ int run(SimOptions& o) {
     std::fprintf(stderr, "tape: error: sim: %s\n", r.fc_error.c_str());
     return 1;
   }
+  // A study worker's result is its last stdout line, written and flushed above. Freeing the
+  // mission (OctoMap's tree node by node, ~1 % of a mission's CPU) is left to the kernel. Not
+  // with --out or --fc (files to close, a session to end), and not for plain `tape sim`, whose
+  // teardown the sanitizer builds check for leaks.
+  if (o.study_worker && o.out.empty() && c.fc.empty()) {
+    std::fflush(nullptr);
+    std::_Exit(0);
+  }
   return 0;
 }
 
@@ -182,6 +192,7 @@ void register_sim(CLI::App& app, int& rc) {
   s->add_option("--json", o->json, "write the summary as JSON to FILE, or - for the last line of stdout");
   s->add_option("--out", o->out, "write pictures (PNG, SVG), trajectory and tether CSV and the map (.bt) to DIR");
   s->add_flag("!--no-progress", o->progress, "no progress bar");
+  s->add_flag("--study-worker", o->study_worker, "")->group("");  // hidden: tape study's workers
   s->callback([o, &rc] { rc = run(*o); });
 }
 

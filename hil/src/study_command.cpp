@@ -358,7 +358,8 @@ int run_study(StudyOptions& o) {
     if (outcomes[i].ok) continue;
     // The failed worker's stderr, with the command that reproduces it.
     std::string cmd = "tape";
-    for (const std::string& a : worker_arguments(mine[i])) cmd += " " + a;
+    for (const std::string& a : worker_arguments(mine[i]))
+      if (a != "--study-worker") cmd += " " + a;  // the reproducing command tears down as usual
     const std::string name = "logs/mission-" + std::to_string(mine[i].index) + ".txt";
     std::error_code ec;
     fs::create_directories(st.tmp() + "/logs", ec);

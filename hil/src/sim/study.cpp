@@ -151,7 +151,7 @@ std::vector<std::string> worker_arguments(const StudyMission& m) {
   std::vector<std::string> a{"sim", "--world", m.world, "--planner", m.planner, "--seed", std::to_string(m.seed)};
   const auto rest = mission_arguments(m.config);
   a.insert(a.end(), rest.begin(), rest.end());
-  a.insert(a.end(), {"--json", "-", "--no-progress"});
+  a.insert(a.end(), {"--json", "-", "--no-progress", "--study-worker"});
   return a;
 }
 
@@ -272,6 +272,69 @@ WorkerOutcome outcome_of(int status, const rusage& ru, bool killed_for_time, dou
   return w;
 }
 
+// The order workers start in: longest first, so that the cores finish together. A mission's
+// length is guessed from its world's: the mean wall time of that world's missions done so far,
+// or, while none is done, the longest a running one has taken yet (a lower bound); a world not
+// started yet goes first. Within a world, the plan's order. Only the start order changes: rows
+// are kept by index. (The default study in plan order ended with hall missions of ~9 s: 4.6 s
+// of one core idle at the end, stop 35.)
+class SpawnOrder {
+ public:
+  explicit SpawnOrder(const std::vector<StudyMission>& missions) {
+    for (std::size_t i = 0; i < missions.size(); ++i) {
+      std::size_t w = 0;
+      while (w < worlds_.size() && worlds_[w].name != missions[i].world) ++w;
+      if (w == worlds_.size()) worlds_.push_back({missions[i].world, {}, 0, 0.0, 0});
+      worlds_[w].pending.push_back(i);
+      world_of_.push_back(w);
+    }
+  }
+  bool empty() const {
+    for (const World& w : worlds_)
+      if (w.next < w.pending.size()) return false;
+    return true;
+  }
+  // The next mission to start; `elapsed(i)` is how long running mission i has run.
+  template <class Elapsed>
+  std::size_t next(const std::vector<std::size_t>& running, Elapsed elapsed) {
+    std::size_t best = worlds_.size();
+    double best_guess = 0.0;
+    for (std::size_t w = 0; w < worlds_.size(); ++w) {
+      World& wd = worlds_[w];
+      if (wd.next >= wd.pending.size()) continue;
+      double guess = std::numeric_limits<double>::infinity();  // not started yet
+      if (wd.done > 0) {
+        guess = wd.wall / static_cast<double>(wd.done);
+      } else if (wd.next > 0) {
+        guess = 0.0;
+        for (std::size_t i : running)
+          if (world_of_[i] == w) guess = std::max(guess, elapsed(i));
+      }
+      if (best == worlds_.size() || guess > best_guess) {
+        best = w;
+        best_guess = guess;
+      }
+    }
+    return worlds_[best].pending[worlds_[best].next++];
+  }
+  void finished(std::size_t i, double wall_s) {
+    World& w = worlds_[world_of_[i]];
+    w.wall += wall_s;
+    ++w.done;
+  }
+
+ private:
+  struct World {
+    std::string name;
+    std::vector<std::size_t> pending;  // plan order
+    std::size_t next;
+    double wall;
+    std::size_t done;
+  };
+  std::vector<World> worlds_;
+  std::vector<std::size_t> world_of_;
+};
+
 }  // namespace
 
 bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions& o, std::vector<WorkerOutcome>* out) {
@@ -292,13 +355,21 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
     return std::make_pair(base + ".out", base + ".err");
   };
   std::vector<Running> running;
-  std::size_t next = 0, done = 0, failed = 0;
+  SpawnOrder order(missions);
+  std::vector<std::size_t> running_i;  // the running missions' indices, for the order's guesses
+  std::size_t done = 0, failed = 0;
   const std::size_t jobs = static_cast<std::size_t>(std::max(1, o.jobs));
   auto last_draw = t0 - std::chrono::seconds(1);
   bool reaped = true;
   while (done < missions.size() && !g_stop) {
-    while (running.size() < jobs && next < missions.size()) {
-      const std::size_t i = next++;
+    while (running.size() < jobs && !order.empty()) {
+      running_i.clear();
+      for (const Running& r : running) running_i.push_back(r.i);
+      const std::size_t i = order.next(running_i, [&](std::size_t k) {
+        for (const Running& r : running)
+          if (r.i == k) return seconds_since(r.start);
+        return 0.0;
+      });
       const auto [po, pe] = paths(i);
       pid_t pid = 0;
       const std::string e = spawn_worker(o.exe, worker_arguments(missions[i]), po, pe, &pid);
@@ -326,6 +397,7 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
         WorkerOutcome& w = (*out)[i];
         w = outcome_of(status, ru, running[r].killed_for_time, o.worker_timeout_s, po, pe);
         w.wall_s = seconds_since(running[r].start);
+        order.finished(i, w.wall_s);
         std::error_code ec;
         std::filesystem::remove(po, ec);
         std::filesystem::remove(pe, ec);
