@@ -57,6 +57,8 @@ bool config_of(const tape_config* in, const ExplorerLimits& l, ExplorerConfig* o
   for (double k : in->k)
     if (!(k >= 0 && k <= 1e4)) return false;
   if (in->planner < 0 || in->planner > TAPE_PLANNER_GTAPE_LOCAL) return false;
+  if (in->max_sorties < 0 || in->max_sorties > 100) return false;
+  if (!(in->tether_reserve >= 0 && in->tether_reserve <= 0.5)) return false;
   ExplorerConfig c;
   c.kind = static_cast<tape::planner::PlannerKind>(in->planner);
   c.k1 = in->k[0];
@@ -65,6 +67,8 @@ bool config_of(const tape_config* in, const ExplorerLimits& l, ExplorerConfig* o
   c.k4 = in->k[3];
   c.l_max = in->l_max;
   c.seed = in->seed;
+  if (in->max_sorties > 0) c.max_sorties = in->max_sorties;
+  c.tether_reserve = in->tether_reserve;
   *out = c;
   *home = h;
   return true;
@@ -207,7 +211,7 @@ const char* tape_status_string(tape_status s) noexcept {
     case TAPE_OK: return "ok";
     case TAPE_ERR_NULL: return "a required pointer is NULL";
     case TAPE_ERR_LIMITS: return "the limits are refused (volume, resolution, robot radius)";
-    case TAPE_ERR_CONFIG: return "the mission configuration is refused (home, l_max, k, planner)";
+    case TAPE_ERR_CONFIG: return "the mission configuration is refused (home, l_max, k, planner, sorties, reserve)";
     case TAPE_ERR_MEMORY_SIZE: return "the memory block is smaller than tape_planner_memory_size()";
     case TAPE_ERR_MEMORY_ALIGN: return "the memory block is not TAPE_MEMORY_ALIGN-aligned";
     case TAPE_ERR_INPUT: return "an input is out of range (position, time, device, voxel state)";

@@ -73,17 +73,7 @@ int write_fc_config(SimOptions& o) {
     f.can_backend = fi::fc::CanBackend::kSocketCan;
     f.can_interface = o.fc_can;
   }
-  f.volume = e.map().limits().volume;
-  f.resolution = e.map().limits().resolution;
-  f.robot_radius = e.map().limits().robot_radius;
-  f.home = e.home();
-  f.planner = e.config().kind;
-  f.k[0] = e.config().k1;
-  f.k[1] = e.config().k2;
-  f.k[2] = e.config().k3;
-  f.k[3] = e.config().k4;
-  f.l_max = e.config().l_max;
-  f.seed = e.config().seed;
+  fi::fc::set_mission(&f, e.map().limits(), e.config(), e.home());
   f.histograms = o.fc_histograms;
   const std::string bad = fi::fc::check_config(f);
   if (!bad.empty()) {

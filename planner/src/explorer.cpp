@@ -134,6 +134,11 @@ const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::Pha
   }
   const GlobalOutput& g = global_.cycle(map_, in.position, batch_.span(), batch_.size(), probe);
   diag_.map_changes += g.map_changes;
+  if (!g.idle && (g.clusters_dropped > 0 || g.frontier_overflowed > 0)) {
+    ++diag_.frontier_capped_cycles;
+    diag_.clusters_dropped_max = std::max(diag_.clusters_dropped_max, g.clusters_dropped);
+    diag_.frontier_overflow_max = std::max(diag_.frontier_overflow_max, g.frontier_overflowed);
+  }
   if (g.map_changes > 0) map_changed_ = true;
   if (state_ == MissionState::kExplore) {
     if (g.return_home) {

@@ -205,6 +205,8 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
   frontier_.process(map, filters_, changes.first(applied));
   const auto clusters = frontier_.clusters();
   out_.clusters = static_cast<std::uint32_t>(clusters.size());
+  out_.clusters_dropped = frontier_.stats().dropped;
+  out_.frontier_overflowed = frontier_.stats().overflowed;
   probe.mark(static_cast<int>(GlobalPhase::kFrontier));
 
   // Path costs for every cluster that has a viewpoint; the others are kept aside (slot -1) and

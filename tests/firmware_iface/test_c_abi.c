@@ -37,7 +37,7 @@ static tape_local_output out;
 
 int main(void) {
   tape_limits limits = {{-2, -3, -1}, {10, 3, 3}, 0.25, 0.5, 0};
-  tape_config config = {{0, 0, 1}, 40.0, {1, 7, 1, 10}, 5, TAPE_PLANNER_TAPE};
+  tape_config config = {{0, 0, 1}, 40.0, {1, 7, 1, 10}, 5, TAPE_PLANNER_TAPE, 0, 0.0}; /* 0 sorties: the default */
   CHECK(tape_test_alloc_hooks_linked(), "the allocation hooks are not linked");
 
   /* Refusals. */
@@ -67,6 +67,16 @@ int main(void) {
   badc = config;
   badc.l_max = (double)NAN;
   CHECK(tape_planner_init(raw, size, &limits, &badc, &p) == TAPE_ERR_CONFIG, "l_max NaN");
+  badc = config;
+  badc.max_sorties = 101;
+  CHECK(tape_planner_init(raw, size, &limits, &badc, &p) == TAPE_ERR_CONFIG, "101 sorties");
+  badc.max_sorties = -1;
+  CHECK(tape_planner_init(raw, size, &limits, &badc, &p) == TAPE_ERR_CONFIG, "-1 sorties");
+  badc = config;
+  badc.tether_reserve = 0.6;
+  CHECK(tape_planner_init(raw, size, &limits, &badc, &p) == TAPE_ERR_CONFIG, "reserve 0.6");
+  badc.tether_reserve = (double)NAN;
+  CHECK(tape_planner_init(raw, size, &limits, &badc, &p) == TAPE_ERR_CONFIG, "reserve NaN");
   CHECK(p == NULL, "*out set on failure");
   CHECK(strcmp(tape_status_string(TAPE_ERR_MEMORY_ALIGN), "the memory block is not TAPE_MEMORY_ALIGN-aligned") == 0,
         "status string");
@@ -168,7 +178,12 @@ int main(void) {
   CHECK(replans > 0, "never replanned");
   CHECK(allocs == 0, "%llu heap allocations from init to the end", (unsigned long long)allocs);
   const int reason = out.reason;
-  /* A second mission in the same memory. */
+  /* A second mission in the same memory, with a reserve and one sortie. */
+  badc = config;
+  badc.tether_reserve = 2.0;
+  CHECK(tape_planner_restart(p, &badc) == TAPE_ERR_CONFIG, "restart with reserve 2");
+  config.max_sorties = 1;
+  config.tether_reserve = 0.1;
   CHECK(tape_planner_restart(p, &config) == TAPE_OK, "restart");
   in.position[0] = 0;
   in.position[1] = 0;

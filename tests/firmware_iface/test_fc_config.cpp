@@ -77,6 +77,33 @@ TEST(FcConfig, GoodFileAndDefaults) {
   EXPECT_EQ(c.volume.hi.x(), 16.0);
   EXPECT_EQ(c.node_id, 10);
   EXPECT_TRUE(c.fifo);
+  // Unset, the reserve and the sorties are the planner's own defaults.
+  const tape::planner::ExplorerConfig e = explorer_config(c);
+  EXPECT_EQ(e.tether_reserve, tape::planner::ExplorerConfig{}.tether_reserve);
+  EXPECT_EQ(e.max_sorties, tape::planner::ExplorerConfig{}.max_sorties);
+}
+
+TEST(FcConfig, ReserveAndSortiesReachThePlanner) {
+  const std::string path = write("reserve", replaced("l_max = 14.2", "l_max = 14.2\ntether_reserve = 0.05\nsorties = 1"));
+  FcConfig c;
+  std::string err;
+  ASSERT_TRUE(load_config(path, &c, &err)) << err;
+  std::remove(path.c_str());
+  const tape::planner::ExplorerConfig e = explorer_config(c);
+  EXPECT_EQ(e.tether_reserve, 0.05);
+  EXPECT_EQ(e.max_sorties, 1);
+  // set_mission is explorer_config's inverse: the digest comes back the same.
+  FcConfig d;
+  set_mission(&d, explorer_limits(c).map, e, c.home);
+  char why[200];
+  EXPECT_TRUE(compare_digest(mission_digest(c), mission_digest(d), why, sizeof why)) << why;
+  d.sorties = 2;
+  EXPECT_FALSE(compare_digest(mission_digest(c), mission_digest(d), why, sizeof why));
+  EXPECT_STREQ(why, "mission.sorties: fc 1, vehicle 2");
+  d.sorties = 1;
+  d.tether_reserve = 0.04;
+  EXPECT_FALSE(compare_digest(mission_digest(c), mission_digest(d), why, sizeof why));
+  EXPECT_NE(std::strstr(why, "mission.tether_reserve"), nullptr) << why;
 }
 
 TEST(FcConfig, FormatThenLoadIsExact) {
@@ -93,6 +120,8 @@ TEST(FcConfig, FormatThenLoadIsExact) {
   c.esc_nodes[0] = 40;
   c.esc_nodes[1] = 41;
   c.status_period_s = 0;
+  c.tether_reserve = 0.1 / 3.0;
+  c.sorties = 7;
   ASSERT_EQ(check_config(c), "");
   const std::string path = write("format", format_config(c));
   FcConfig d;
@@ -104,6 +133,7 @@ TEST(FcConfig, FormatThenLoadIsExact) {
   EXPECT_EQ(d.esc_count, 2);
   EXPECT_EQ(d.esc_nodes[1], 41);
   EXPECT_EQ(d.can_interface, "vcan0");
+  EXPECT_EQ(d.sorties, 7);
   d.l_max = std::nextafter(d.l_max, 100.0);  // one ulp is a different mission
   EXPECT_FALSE(compare_digest(mission_digest(c), mission_digest(d), why, sizeof why));
   EXPECT_NE(std::strstr(why, "mission.l_max"), nullptr) << why;
@@ -141,6 +171,11 @@ TEST(FcConfig, BadFilesNameTheField) {
       {"planner", replaced("[mission]", "[mission]\nplanner = \"fuel\""), ": mission.planner: 'fuel' is not tape, tsp"},
       {"k", replaced("[mission]", "[mission]\nk = [1, 2, 3, -4]"), ": mission.k[3]: must be in [0, 10000]"},
       {"seed", replaced("[mission]", "[mission]\nseed = -1"), ": mission.seed: must be >= 0"},
+      {"reserve", replaced("[mission]", "[mission]\ntether_reserve = 0.6"), ": mission.tether_reserve: must be in [0, 0.5] (a share of l_max; got 0.6)"},
+      {"reserve_type", replaced("[mission]", "[mission]\ntether_reserve = \"5%\""), ": mission.tether_reserve: expected a number, got a string"},
+      {"sorties", replaced("[mission]", "[mission]\nsorties = 0"), ": mission.sorties: must be in 1..100"},
+      {"sorties_big", replaced("[mission]", "[mission]\nsorties = 5000000000"), ": mission.sorties: must be in 1..100"},
+      {"sorties_type", replaced("[mission]", "[mission]\nsorties = 2.5"), ": mission.sorties: expected an integer, got a number"},
       {"fifo", std::string(kGood) + "[rt]\nfifo = 1\n", ": rt.fifo: expected true or false, got an integer"},
       {"hist", std::string(kGood) + "[log]\nhistograms = \"\"\n", ": log.histograms: must be a file name"},
       {"table_type", "rt = 3\n" + std::string(kGood), ": rt: must be a table"},

@@ -35,7 +35,7 @@ TEST(LinkProtocol, PoseGoldenBytes) {
   p.changes_total = 300;
   const std::size_t n = lk::encode(p, 0x11223344, buf, sizeof buf);
   ASSERT_EQ(n, 64u);
-  const std::uint8_t head[16] = {'T', 'A', 'P', 'E', 4, 3, 0, 0, 0x44, 0x33, 0x22, 0x11, 48, 0, 0, 0};
+  const std::uint8_t head[16] = {'T', 'A', 'P', 'E', 5, 3, 0, 0, 0x44, 0x33, 0x22, 0x11, 48, 0, 0, 0};
   EXPECT_EQ(std::memcmp(buf, head, 16), 0);
   const std::uint8_t body[48] = {8, 7, 6, 5, 4, 3, 2, 1,                    // time
                                  0, 0, 0, 0, 0, 0, 0xF0, 0x3F,              // x
@@ -68,9 +68,9 @@ TEST(LinkProtocol, HeaderChecks) {
   c[0] = 'X';
   EXPECT_EQ(header_of(c, n, &h), lk::DecodeError::kBadMagic);
   std::memcpy(c, buf, n);
-  c[4] = 3;  // version 3's Output was 8 bytes shorter
+  c[4] = 4;  // version 4's Hello and Output were 16 bytes shorter
   EXPECT_EQ(header_of(c, n, &h), lk::DecodeError::kBadVersion);
-  c[4] = 5;
+  c[4] = 6;
   EXPECT_EQ(header_of(c, n, &h), lk::DecodeError::kBadVersion);
   std::memcpy(c, buf, n);
   c[5] = 0;
@@ -113,6 +113,19 @@ TEST(LinkProtocol, PayloadChecks) {
   EXPECT_EQ(lk::decode(buf + 16, n - 16, &hq), lk::DecodeError::kBadValue);
   hello.mode = lk::kModeLockstep;
   hello.mission.planner_kind = 7;
+  n = lk::encode(hello, 1, buf, sizeof buf);
+  EXPECT_EQ(lk::decode(buf + 16, n - 16, &hq), lk::DecodeError::kBadValue);
+  hello.mission.planner_kind = 1;
+  hello.mission.tether_reserve = 0.125;
+  hello.mission.max_sorties = 2;
+  n = lk::encode(hello, 1, buf, sizeof buf);
+  ASSERT_EQ(n, 16 + lk::kHelloPayload);
+  ASSERT_EQ(lk::decode(buf + 16, n - 16, &hq), lk::DecodeError::kOk);
+  EXPECT_EQ(hq.mission.tether_reserve, 0.125);
+  EXPECT_EQ(hq.mission.max_sorties, 2u);
+  buf[16 + 156] = 1;  // the reserved bytes after the sorties
+  EXPECT_EQ(lk::decode(buf + 16, n - 16, &hq), lk::DecodeError::kBadValue);
+  hello.mission.tether_reserve = std::numeric_limits<double>::quiet_NaN();
   n = lk::encode(hello, 1, buf, sizeof buf);
   EXPECT_EQ(lk::decode(buf + 16, n - 16, &hq), lk::DecodeError::kBadValue);
 
@@ -177,6 +190,9 @@ TEST(LinkProtocol, OutputRoundTripAndBounds) {
   o.diag.predictions_pruned = 5;
   o.diag.goals_unreachable = 6;
   o.diag.tight_retraces = 7;
+  o.diag.frontier_capped_cycles = 8;
+  o.diag.clusters_dropped_max = 9;
+  o.diag.frontier_overflow_max = 10;
   o.setpoint_count = lk::kMaxSetpoints;
   for (std::size_t i = 0; i < lk::kMaxSetpoints; ++i) o.setpoints[i][0] = 0.1 * static_cast<double>(i);
   const std::size_t n = lk::encode(o, 3, buf, sizeof buf);
@@ -193,6 +209,9 @@ TEST(LinkProtocol, OutputRoundTripAndBounds) {
   EXPECT_EQ(q.diag.predictions_pruned, 5u);
   EXPECT_EQ(q.diag.goals_unreachable, 6u);
   EXPECT_EQ(q.diag.tight_retraces, 7u);
+  EXPECT_EQ(q.diag.frontier_capped_cycles, 8u);
+  EXPECT_EQ(q.diag.clusters_dropped_max, 9u);
+  EXPECT_EQ(q.diag.frontier_overflow_max, 10u);
   EXPECT_EQ(q.diag.contacts_max, 3u);
   EXPECT_EQ(q.setpoints[255][0], o.setpoints[255][0]);  // bit for bit
   o.changes_consumed = 101;  // more taken than received: impossible

@@ -10,6 +10,8 @@ tape=$1 fc=$2 work=$3 cmake=$4
 world=${5:-room-small}
 seed=${6:-3}
 emu=${EMULATOR:-}
+# Not the defaults: the reserve and the sorties must reach tape-fc through its configuration.
+mission="--tether-reserve 0.02 --sorties 2"
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$work"
 rm -f "$work"/*.json "$work"/*.log
@@ -19,7 +21,7 @@ cleanup() { [ -n "$pid" ] && kill "$pid" 2>/dev/null; rm -f "$sock"; }
 trap cleanup EXIT
 fail() { echo "sim_fc_check: $*" >&2; [ -f "$work/fc.log" ] && sed 's/^/  fc: /' "$work/fc.log" >&2; exit 1; }
 
-$emu "$tape" sim --world "$world" --seed "$seed" --fc "unix:$sock" --write-fc-config "$work/fc.toml" \
+$emu "$tape" sim --world "$world" --seed "$seed" $mission --fc "unix:$sock" --write-fc-config "$work/fc.toml" \
   --fc-histograms "$work/fc-histograms.json" > /dev/null
 $emu "$fc" --config "$work/fc.toml" 2> "$work/fc.log" &
 pid=$!
@@ -30,21 +32,22 @@ while [ ! -S "$sock" ]; do
   kill -0 "$pid" 2>/dev/null || fail "tape-fc exited at start"
   sleep 0.1
 done
-$emu "$tape" sim --world "$world" --seed "$seed" --fc "unix:$sock" --no-progress --json "$work/fc.json" \
+$emu "$tape" sim --world "$world" --seed "$seed" $mission --fc "unix:$sock" --no-progress --json "$work/fc.json" \
   > "$work/sim-fc.log" 2>&1 || { cat "$work/sim-fc.log" >&2; fail "tape sim --fc failed"; }
 kill -TERM "$pid"
 rc=0
 wait "$pid" || rc=$?
 pid=
 [ "$rc" -eq 0 ] || fail "tape-fc exited with $rc after SIGTERM"
+grep -q "tether_reserve = 0.02" "$work/fc.toml" && grep -q "sorties = 2" "$work/fc.toml" || fail "fc.toml lacks the mission's reserve or sorties"
 grep -q "stopped: mission done (explored)" "$work/fc.log" || fail "tape-fc did not log a completed mission at exit"
 [ -s "$work/fc-histograms.json" ] || fail "no histogram file"
 grep -q '"name":"local","thread":"planner"' "$work/fc-histograms.json" || fail "no local-cycle histogram"
 
-$emu "$tape" sim --world "$world" --seed "$seed" --no-progress --json "$work/inproc.json" > "$work/sim.log" 2>&1 \
+$emu "$tape" sim --world "$world" --seed "$seed" $mission --no-progress --json "$work/inproc.json" > "$work/sim.log" 2>&1 \
   || { cat "$work/sim.log" >&2; fail "tape sim (in process) failed"; }
 "$cmake" -DA="$work/inproc.json" -DB="$work/fc.json" \
-  "-DKEYS=completed;returned_home;timed_out;end_state;return_reason;distance_m;max_tether_m;final_tether_m;model_max_tether_m;model_final_tether_m;explored_fraction;mission_time_s;contact_points_max;options_chosen;replans;plan_failures;retrace_fallbacks;goals_set_aside;goals_not_cleared;goals_beyond_tether;goals_unreachable;way_home_overflows;tight_retraces;sorties;predictions;scans;heap_allocations_after_init" \
+  "-DKEYS=completed;returned_home;timed_out;end_state;return_reason;distance_m;max_tether_m;final_tether_m;model_max_tether_m;model_final_tether_m;explored_fraction;mission_time_s;contact_points_max;options_chosen;replans;plan_failures;retrace_fallbacks;goals_set_aside;goals_not_cleared;goals_beyond_tether;goals_unreachable;way_home_overflows;tight_retraces;sorties;predictions;frontier_capacity;scans;heap_allocations_after_init" \
   -P "$here/json_fields_equal.cmake" || fail "the missions differ"
 
 # Resident memory: the start line and the stop line (kB); a few pages of slack for the kernel's own.

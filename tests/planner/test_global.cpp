@@ -83,6 +83,23 @@ TEST(GlobalPlanner, TourFromDroneThroughViewpointsToHome) {
   EXPECT_GE(out.tour_length, (drone - home).norm());
 }
 
+// More clusters than the frontier holds: the smallest wait, and the cycle says how many did.
+TEST(GlobalPlanner, ClustersBeyondTheCapacityAreCounted) {
+  Room f;
+  Global all;
+  const GlobalOutput full = first_cycle(all, f, Vec3(12, 10, 3));
+  ASSERT_GT(full.clusters, 3u);
+  EXPECT_EQ(full.clusters_dropped, 0u);
+  EXPECT_EQ(full.frontier_overflowed, 0u);
+  GlobalLimits l;
+  l.frontier.max_clusters = 3;
+  Global capped(l);
+  const GlobalOutput& out = first_cycle(capped, f, Vec3(12, 10, 3));
+  EXPECT_EQ(out.clusters, 3u);
+  EXPECT_EQ(out.clusters_dropped, full.clusters - 3);
+  EXPECT_TRUE(out.have_goal);
+}
+
 TEST(GlobalPlanner, NothingLeftMeansReturnHome) {
   MapFixture f(tape::test::box_limits(12, 12, 6, 0.25, 0.5));
   f.fill(Vec3(0, 0, 0), Vec3(12, 12, 6), Occupancy::kOccupied);

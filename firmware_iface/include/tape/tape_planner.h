@@ -42,7 +42,7 @@ extern "C" {
 #define TAPE_NOEXCEPT
 #endif
 
-#define TAPE_PLANNER_ABI_VERSION 1
+#define TAPE_PLANNER_ABI_VERSION 2 /* 2: tape_config.tether_reserve, max_sorties */
 #define TAPE_MEMORY_ALIGN 64
 #define TAPE_MAX_SETPOINTS 256
 #define TAPE_MAP_QUEUE 65536 /* map changes the planner holds before a global step takes them */
@@ -51,7 +51,7 @@ typedef enum tape_status {
   TAPE_OK = 0,
   TAPE_ERR_NULL = 1,            /* a required pointer is NULL */
   TAPE_ERR_LIMITS = 2,          /* limits refused: volume empty or too large, resolution, radius */
-  TAPE_ERR_CONFIG = 3,          /* mission refused: home outside V, l_max <= 0, k, planner kind */
+  TAPE_ERR_CONFIG = 3,          /* mission refused: home outside V, l_max <= 0, k, planner kind, sorties, reserve */
   TAPE_ERR_MEMORY_SIZE = 4,     /* the block is smaller than tape_planner_memory_size() */
   TAPE_ERR_MEMORY_ALIGN = 5,    /* the block is not TAPE_MEMORY_ALIGN-aligned */
   TAPE_ERR_INPUT = 6,           /* non-finite position, negative time, device or voxel state out of range */
@@ -103,6 +103,8 @@ typedef struct tape_config {
   double k[4];          /* decision function weights k1..k4, each in [0, 10000] (paper: 1, 7, 1, 10) */
   uint64_t seed;        /* RRT seed */
   int32_t planner;      /* tape_planner_kind */
+  int32_t max_sorties;  /* flights out from home at most, 1 .. 100; 0: the planner's default (3) */
+  double tether_reserve; /* share of l_max the plans keep unused, [0, 0.5]; 0: none (the paper's) */
 } tape_config;
 
 /* One voxel of the grid changed to `state` (tape_occupancy). Out of the grid: ignored. */

@@ -30,7 +30,8 @@ constexpr Key kKeys[] = {
     {"map", "volume_min"},    {"map", "volume_max"},  {"map", "resolution"},
     {"map", "robot_radius"},
     {"mission", "home"},      {"mission", "planner"}, {"mission", "k"},
-    {"mission", "l_max"},     {"mission", "seed"},
+    {"mission", "l_max"},     {"mission", "seed"},    {"mission", "tether_reserve"},
+    {"mission", "sorties"},
     {"rt", "lock_memory"},    {"rt", "fifo"},         {"rt", "pin_cpus"},
     {"log", "histograms"},    {"log", "status_period_s"},
 };
@@ -221,6 +222,9 @@ std::string check_config(const FcConfig& c) {
   for (int i = 0; i < 4; ++i)
     if (!(c.k[i] >= 0 && c.k[i] <= 1e4)) return "mission.k[" + std::to_string(i) + "]: must be in [0, 10000]";
   if (!(c.l_max > 0 && std::isfinite(c.l_max))) return "mission.l_max: must be > 0 m";
+  if (!(c.tether_reserve >= 0 && c.tether_reserve <= 0.5))
+    return "mission.tether_reserve: must be in [0, 0.5] (a share of l_max; got " + short_num(c.tether_reserve) + ")";
+  if (c.sorties < 1 || c.sorties > 100) return "mission.sorties: must be in 1..100";
   if (c.histograms.empty()) return "log.histograms: must be a file name";
   if (!(c.status_period_s >= 0 && c.status_period_s <= 3600)) return "log.status_period_s: must be in [0, 3600] s";
   return {};
@@ -299,6 +303,11 @@ bool load_config(const std::string& path, FcConfig* out, std::string* error) {
     if (v < 0) return r.fail("mission.seed", "must be >= 0");
     c.seed = static_cast<std::uint64_t>(v);
   }
+  if (!r.number("mission", "tether_reserve", &c.tether_reserve, false)) return false;
+  if (r.find("mission", "sorties")) {
+    if (!r.integer("mission", "sorties", &v, false)) return false;
+    c.sorties = v < 0 || v > 1000 ? 0 : static_cast<int>(v);
+  }
   if (!r.boolean("rt", "lock_memory", &c.lock_memory) || !r.boolean("rt", "fifo", &c.fifo) ||
       !r.boolean("rt", "pin_cpus", &c.pin_cpus))
     return false;
@@ -327,7 +336,7 @@ std::string format_config(const FcConfig& c) {
     << "\nresolution = " << num(c.resolution) << "\nrobot_radius = " << num(c.robot_radius) << "\n\n";
   o << "[mission]\nhome = " << vec(c.home) << "\nplanner = \"" << planner::to_string(c.planner) << "\"\nk = ["
     << num(c.k[0]) << ", " << num(c.k[1]) << ", " << num(c.k[2]) << ", " << num(c.k[3]) << "]\nl_max = " << num(c.l_max)
-    << "\nseed = " << c.seed << "\n\n";
+    << "\nseed = " << c.seed << "\ntether_reserve = " << num(c.tether_reserve) << "\nsorties = " << c.sorties << "\n\n";
   o << "[rt]\nlock_memory = " << (c.lock_memory ? "true" : "false") << "\nfifo = " << (c.fifo ? "true" : "false")
     << "\npin_cpus = " << (c.pin_cpus ? "true" : "false") << "\n\n";
   o << "[log]\nhistograms = \"" << c.histograms << "\"\nstatus_period_s = " << num(c.status_period_s) << "\n";
@@ -351,7 +360,26 @@ planner::ExplorerConfig explorer_config(const FcConfig& c) {
   e.k4 = c.k[3];
   e.l_max = c.l_max;
   e.seed = c.seed;
+  e.tether_reserve = c.tether_reserve;
+  e.max_sorties = c.sorties;
   return e;
+}
+
+void set_mission(FcConfig* c, const planner::MapLimits& map, const planner::ExplorerConfig& e,
+                 const planner::Vec3& home) {
+  c->volume = map.volume;
+  c->resolution = map.resolution;
+  c->robot_radius = map.robot_radius;
+  c->home = home;
+  c->planner = e.kind;
+  c->k[0] = e.k1;
+  c->k[1] = e.k2;
+  c->k[2] = e.k3;
+  c->k[3] = e.k4;
+  c->l_max = e.l_max;
+  c->seed = e.seed;
+  c->tether_reserve = e.tether_reserve;
+  c->sorties = e.max_sorties;
 }
 
 link::MissionDigest mission_digest(const FcConfig& c) {
@@ -367,6 +395,8 @@ link::MissionDigest mission_digest(const FcConfig& c) {
   for (int i = 0; i < 4; ++i) d.k[i] = c.k[i];
   d.seed = c.seed;
   d.planner_kind = static_cast<std::uint8_t>(c.planner);
+  d.tether_reserve = c.tether_reserve;
+  d.max_sorties = static_cast<std::uint32_t>(c.sorties);
   return d;
 }
 
@@ -386,6 +416,7 @@ bool compare_digest(const link::MissionDigest& a, const link::MissionDigest& b, 
       {"mission.home[2]", a.home[2], b.home[2]},             {"mission.l_max", a.l_max, b.l_max},
       {"mission.k[0]", a.k[0], b.k[0]},                      {"mission.k[1]", a.k[1], b.k[1]},
       {"mission.k[2]", a.k[2], b.k[2]},                      {"mission.k[3]", a.k[3], b.k[3]},
+      {"mission.tether_reserve", a.tether_reserve, b.tether_reserve},
   };
   for (const Field& x : f)
     if (!same(x.fc, x.vehicle)) {
@@ -395,6 +426,11 @@ bool compare_digest(const link::MissionDigest& a, const link::MissionDigest& b, 
   if (a.seed != b.seed) {
     std::snprintf(why, n, "mission.seed: fc %llu, vehicle %llu", static_cast<unsigned long long>(a.seed),
                   static_cast<unsigned long long>(b.seed));
+    return false;
+  }
+  if (a.max_sorties != b.max_sorties) {
+    std::snprintf(why, n, "mission.sorties: fc %u, vehicle %u", static_cast<unsigned>(a.max_sorties),
+                  static_cast<unsigned>(b.max_sorties));
     return false;
   }
   if (a.planner_kind != b.planner_kind) {

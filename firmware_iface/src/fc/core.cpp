@@ -315,6 +315,9 @@ void FlightCore::global_cycle(rt::Nanos now, const planner::Vec3& pos, std::int6
   last_tour_ = g.tour_length;
   planner_brief_.global_cycles = explorer_->diagnostics().global_cycles;
   planner_brief_.map_changes = explorer_->diagnostics().map_changes;
+  planner_brief_.frontier_capped_cycles = explorer_->diagnostics().frontier_capped_cycles;
+  planner_brief_.clusters_dropped_max = explorer_->diagnostics().clusters_dropped_max;
+  planner_brief_.frontier_overflow_max = explorer_->diagnostics().frontier_overflow_max;
 }
 
 void FlightCore::local_cycle(rt::Nanos now, const planner::Vec3& pos, std::int64_t late) {
@@ -386,6 +389,9 @@ void FlightCore::fill_output(link::Output& o, Step cycle, std::uint32_t step_seq
   w.setpoints_truncated = d.setpoints_truncated;
   w.goals_unreachable = d.goals_unreachable;
   w.tight_retraces = d.tight_retraces;
+  w.frontier_capped_cycles = d.frontier_capped_cycles;
+  w.clusters_dropped_max = d.clusters_dropped_max;
+  w.frontier_overflow_max = d.frontier_overflow_max;
   w.predictions = d.predictions;
   w.predictions_shared = d.predictions_shared;
   w.predictions_pruned = d.predictions_pruned;
@@ -799,6 +805,9 @@ std::size_t FlightCore::histograms_json(char* buf, std::size_t cap, bool from_sn
       .field("global_cycles", pb.global_cycles)
       .field("replans", pb.replans)
       .field("map_changes", pb.map_changes)
+      .field("frontier_capped_cycles", pb.frontier_capped_cycles)
+      .field("clusters_dropped_max", pb.clusters_dropped_max)
+      .field("frontier_overflow_max", pb.frontier_overflow_max)
       .end_object();
   w.key("memory")
       .begin_object()

@@ -179,6 +179,9 @@ std::size_t encode(const Hello& m, std::uint32_t seq, std::uint8_t* buf, std::si
   w.f64(m.mission.l_max);
   for (double v : m.mission.k) w.f64(v);
   w.u64(m.mission.seed);
+  w.f64(m.mission.tether_reserve);
+  w.u32(m.mission.max_sorties);
+  w.u32(0);
   return size;
 }
 
@@ -198,6 +201,9 @@ DecodeError decode(const std::uint8_t* p, std::size_t n, Hello* m) {
   m->mission.l_max = r.f64();
   for (double& v : m->mission.k) v = r.f64();
   m->mission.seed = r.u64();
+  m->mission.tether_reserve = r.f64();
+  m->mission.max_sorties = r.u32();
+  r.reserved(4);
   if ((m->mode & ~(kModeLockstep | kModeCheckMission)) != 0) r.flag_bad();
   if (m->version_min > m->version_max) r.flag_bad();
   if (m->mission.planner_kind > 6) r.flag_bad();
@@ -353,6 +359,9 @@ std::size_t encode(const Output& m, std::uint32_t seq, std::uint8_t* buf, std::s
   w.u64(d.predictions_shared);
   w.u64(d.predictions_pruned);
   w.u64(d.tight_retraces);
+  w.u64(d.frontier_capped_cycles);
+  w.u32(d.clusters_dropped_max);
+  w.u32(d.frontier_overflow_max);
   w.u32(d.contacts_max);
   w.u16(m.setpoint_count);
   w.u16(0);
@@ -403,6 +412,9 @@ DecodeError decode(const std::uint8_t* p, std::size_t n, Output* m) {
   d.predictions_shared = r.u64();
   d.predictions_pruned = r.u64();
   d.tight_retraces = r.u64();
+  d.frontier_capped_cycles = r.u64();
+  d.clusters_dropped_max = r.u32();
+  d.frontier_overflow_max = r.u32();
   d.contacts_max = r.u32();
   m->setpoint_count = r.u16();
   r.reserved(2);

@@ -37,17 +37,7 @@ class FcEndpoint final : public PlannerEndpoint {
     }
     // The mission tape-fc must be configured for: the same numbers the in-process planner gets.
     fi::fc::FcConfig f;
-    f.volume = l.map.volume;
-    f.resolution = l.map.resolution;
-    f.robot_radius = l.map.robot_radius;
-    f.home = home;
-    f.planner = ec.kind;
-    f.k[0] = ec.k1;
-    f.k[1] = ec.k2;
-    f.k[2] = ec.k3;
-    f.k[3] = ec.k4;
-    f.l_max = ec.l_max;
-    f.seed = ec.seed;
+    fi::fc::set_mission(&f, l.map, ec, home);
     lk::Hello h;
     h.mode = lk::kModeLockstep | lk::kModeCheckMission;
     h.mission = fi::fc::mission_digest(f);
@@ -260,6 +250,9 @@ class FcEndpoint final : public PlannerEndpoint {
     diag_.setpoints_truncated = d.setpoints_truncated;
     diag_.goals_unreachable = d.goals_unreachable;
     diag_.tight_retraces = d.tight_retraces;
+    diag_.frontier_capped_cycles = d.frontier_capped_cycles;
+    diag_.clusters_dropped_max = d.clusters_dropped_max;
+    diag_.frontier_overflow_max = d.frontier_overflow_max;
     diag_.predictions = d.predictions;
     diag_.predictions_shared = d.predictions_shared;
     diag_.predictions_pruned = d.predictions_pruned;

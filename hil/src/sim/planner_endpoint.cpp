@@ -47,11 +47,6 @@ std::string check_endpoint_config(const MissionConfig& c) {
   if (c.fc.empty()) return c.pace > 0 ? "--pace needs --fc (it paces the lock-step link)" : "";
   if (c.can || !c.can_faults.empty())
     return "--fc: the spool and ESCs are tape-fc's (its CAN interface): drop --can and --can-faults";
-  if (c.sorties != planner::ExplorerConfig{}.max_sorties)
-    return "--sorties: tape-fc flies its planner's default (" + std::to_string(planner::ExplorerConfig{}.max_sorties) +
-           "); drop --sorties with --fc";
-  if (c.tether_reserve != planner::ExplorerConfig{}.tether_reserve)
-    return "--tether-reserve: tape-fc flies its planner's default; drop --tether-reserve with --fc";
   return {};
 }
 

@@ -76,6 +76,9 @@ nlohmann::json to_json(const MissionResult& r) {
   j["tight_retraces"] = d.tight_retraces;
   j["sorties"] = d.sorties;
   j["predictions"] = {{"run", d.predictions}, {"shared", d.predictions_shared}, {"pruned", d.predictions_pruned}};
+  j["frontier_capacity"] = {{"capped_cycles", d.frontier_capped_cycles},
+                            {"clusters_dropped_max", d.clusters_dropped_max},
+                            {"voxels_overflowed_max", d.frontier_overflow_max}};
   if (r.can)
     j["can"] = {{"holds", r.can_holds}, {"return_homes", r.can_return_homes}, {"reasons", r.can_reasons}};
   if (!r.fc.empty())
@@ -105,6 +108,10 @@ void print_summary(std::FILE* out, const MissionResult& r) {
     std::fprintf(out, " %s %llu", planner::to_string(static_cast<planner::PathOption>(o)),
                  static_cast<unsigned long long>(r.diagnostics.option_chosen[o]));
   std::fprintf(out, "\n");
+  if (r.diagnostics.frontier_capped_cycles > 0)
+    std::fprintf(out, "%-26s reached in %llu global cycles: up to %u clusters and %u voxels left for later\n",
+                 "frontier capacity", static_cast<unsigned long long>(r.diagnostics.frontier_capped_cycles),
+                 r.diagnostics.clusters_dropped_max, r.diagnostics.frontier_overflow_max);
   std::fprintf(out, "%-26s %.1f MiB, %llu heap allocations in the planner's cycles after init\n", "planner memory",
                static_cast<double>(r.planner_memory_bytes) / 1048576.0,
                static_cast<unsigned long long>(r.heap_allocations_after_init));

@@ -147,6 +147,10 @@ struct ExplorerDiagnostics {
   std::uint64_t predictions = 0, predictions_shared = 0, predictions_pruned = 0;
   std::uint64_t map_changes = 0;
   std::uint64_t setpoints_truncated = 0;
+  // Global cycles whose frontier pass reached a capacity (GlobalOutput::clusters_dropped,
+  // frontier_overflowed: what did not fit waits for a later cycle), and the most left out by one.
+  std::uint64_t frontier_capped_cycles = 0;
+  std::uint32_t clusters_dropped_max = 0, frontier_overflow_max = 0;
   std::uint32_t contacts_max = 1;
 };
 

@@ -121,6 +121,10 @@ struct GlobalOutput {
   rt::FixedVector<Vec3, 258> tour;
   double tour_length = 0.0;
   std::uint32_t clusters = 0;
+  // The frontier pass's capacities (FrontierLimits), reached this cycle: clusters beyond
+  // max_clusters and voxels beyond max_frontier_voxels, left for a later cycle (FrontierStats).
+  std::uint32_t clusters_dropped = 0;
+  std::uint32_t frontier_overflowed = 0;
   std::uint32_t reachable = 0;
   std::uint32_t no_viewpoint = 0;     // no Ξ^E point near the cluster: kept aside, retried
   std::uint32_t estimated = 0;        // not yet joined to the roadmap: costs estimated (in the tour)

@@ -40,6 +40,8 @@ struct FcConfig {
   double k[4] = {1.0, 7.0, 1.0, 10.0};
   double l_max = 0.0;
   std::uint64_t seed = 1;
+  double tether_reserve = planner::ExplorerConfig{}.tether_reserve;  // share of l_max the plans keep
+  int sorties = planner::ExplorerConfig{}.max_sorties;               // flights out from home, at most
   // [rt]
   bool lock_memory = true;
   bool fifo = true;           // the task table's SCHED_FIFO priorities (falls back when refused)
@@ -62,6 +64,10 @@ std::string format_config(const FcConfig& c);
 // The planner's limits and mission configuration from it (planner defaults elsewhere).
 planner::ExplorerLimits explorer_limits(const FcConfig& c);
 planner::ExplorerConfig explorer_config(const FcConfig& c);
+// The inverse: c's [map] and [mission] set from a planner's map limits, configuration and home
+// (the fields explorer_limits and explorer_config read; the others are left as they are).
+void set_mission(FcConfig* c, const planner::MapLimits& map, const planner::ExplorerConfig& e,
+                 const planner::Vec3& home);
 // What a Hello with kModeCheckMission must match. compare_digest: true if equal (bit for bit),
 // else false and the first field that differs in `why` ("map.resolution: fc 0.25, vehicle 0.2").
 // No allocation (it runs when a session opens).

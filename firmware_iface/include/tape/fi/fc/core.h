@@ -76,6 +76,9 @@ struct PlannerBrief {
   double tether_length = 0, tether_max = 0;
   std::uint32_t contacts = 1;
   std::uint64_t local_cycles = 0, global_cycles = 0, replans = 0, map_changes = 0;
+  // The frontier's capacities reached (ExplorerDiagnostics::frontier_capped_cycles, …)
+  std::uint64_t frontier_capped_cycles = 0;
+  std::uint32_t clusters_dropped_max = 0, frontier_overflow_max = 0;
   double x = 0, y = 0, z = 0;
 };
 

@@ -22,7 +22,8 @@
 namespace tape::fi::link {
 
 inline constexpr std::uint32_t kMagic = 0x45504154u;  // the bytes 'T' 'A' 'P' 'E' on the wire
-inline constexpr std::uint8_t kVersion = 4;           // 2: Output carries the sortie count; 3: unreachable goals, prediction counts; 4: tight retraces
+inline constexpr std::uint8_t kVersion = 5;  // 2: Output carries the sortie count; 3: unreachable goals, prediction counts;
+                                              // 4: tight retraces; 5: Hello's reserve and sorties, Output's frontier capacity
 inline constexpr std::size_t kHeaderSize = 16;
 inline constexpr std::size_t kMaxDatagram = 65000;    // fits UDP (65507) and Unix datagrams
 inline constexpr std::size_t kMaxChangesPerBatch = 4096;
@@ -83,6 +84,8 @@ struct MissionDigest {
   double k[4] = {0, 0, 0, 0};
   std::uint64_t seed = 0;
   std::uint8_t planner_kind = 0;  // planner::PlannerKind
+  double tether_reserve = 0;      // planner::ExplorerConfig::tether_reserve
+  std::uint32_t max_sorties = 0;  // planner::ExplorerConfig::max_sorties
 };
 
 struct Hello {
@@ -136,6 +139,8 @@ struct Diagnostics {  // planner::ExplorerDiagnostics on the wire
   std::uint64_t map_changes = 0, setpoints_truncated = 0;
   std::uint64_t goals_unreachable = 0, predictions = 0, predictions_shared = 0, predictions_pruned = 0;
   std::uint64_t tight_retraces = 0;
+  std::uint64_t frontier_capped_cycles = 0;
+  std::uint32_t clusters_dropped_max = 0, frontier_overflow_max = 0;
   std::uint32_t contacts_max = 1;
 };
 
@@ -220,11 +225,11 @@ std::size_t encode(const Bye& m, std::uint32_t seq, std::uint8_t* buf, std::size
 std::size_t encode(const ByeAck& m, std::uint32_t seq, std::uint8_t* buf, std::size_t cap);
 
 // Payload sizes (fixed-size types) and the size of a whole Output / MapChanges datagram.
-inline constexpr std::size_t kHelloPayload = 144;
+inline constexpr std::size_t kHelloPayload = 160;
 inline constexpr std::size_t kHelloAckPayload = 8 + kReasonLen + kSoftwareLen;
 inline constexpr std::size_t kPosePayload = 48;
 inline constexpr std::size_t kMapChangesFixed = 16;
-inline constexpr std::size_t kOutputFixed = 296;
+inline constexpr std::size_t kOutputFixed = 312;
 inline constexpr std::size_t kHistRequestPayload = 8;
 inline constexpr std::size_t kHistFixed = 12;
 inline constexpr std::size_t kByePayload = 8;
