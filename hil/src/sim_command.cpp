@@ -183,6 +183,7 @@ void register_sim(CLI::App& app, int& rc) {
   s->add_option("--out", o->out, "write pictures (PNG, SVG), trajectory and tether CSV and the map (.bt) to DIR");
   s->add_flag("!--no-progress", o->progress, "no progress bar");
   s->add_flag("--study-worker", o->study_worker, "")->group("");  // hidden: tape study's workers
+  s->add_option("--world-cache", m.world_cache, "")->group("");  // hidden: tape study's folder of built worlds
   s->callback([o, &rc] { rc = run(*o); });
 }
 

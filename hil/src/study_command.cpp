@@ -343,6 +343,7 @@ int run_study(StudyOptions& o) {
   ro.worker_timeout_s = timeout;
   ro.progress = o.progress && isatty(2);
   ro.work_dir = st.tmp() + "/work";
+  ro.world_cache = ro.work_dir + "/worlds";  // removed with the work folder
   std::vector<WorkerOutcome> outcomes;
   if (!run_missions(mine, ro, &outcomes)) {
     st.abandon();
@@ -358,8 +359,7 @@ int run_study(StudyOptions& o) {
     if (outcomes[i].ok) continue;
     // The failed worker's stderr, with the command that reproduces it.
     std::string cmd = "tape";
-    for (const std::string& a : worker_arguments(mine[i]))
-      if (a != "--study-worker") cmd += " " + a;  // the reproducing command tears down as usual
+    for (const std::string& a : worker_arguments(mine[i])) cmd += " " + a;
     const std::string name = "logs/mission-" + std::to_string(mine[i].index) + ".txt";
     std::error_code ec;
     fs::create_directories(st.tmp() + "/logs", ec);

@@ -4,6 +4,9 @@
 // test fast; the full missions are measured by `tape sim` and `tape study`.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
 #include <string>
 
 #include "sim/mission.h"
@@ -63,6 +66,32 @@ TEST(Mission, SameSeedSamePlansBitForBit) {
   EXPECT_EQ(ra.diagnostics.replans, rb.diagnostics.replans);
   for (int o = 0; o < planner::kPathOptions; ++o)
     EXPECT_EQ(ra.diagnostics.option_chosen[o], rb.diagnostics.option_chosen[o]);
+}
+
+// tape study's folder of built worlds: a mission on a world read back from it flies exactly as
+// one on a world just built.
+TEST(Mission, AWorldFromTheCacheFliesTheSameMission) {
+  const std::string dir = ::testing::TempDir() + "tape-world-cache-mission-" + std::to_string(getpid());
+  MissionConfig c = short_mission(5);
+  const auto fresh = make(c);
+  c.world_cache = dir;
+  const auto builds = make(c);  // builds it and leaves it in dir
+  const auto reads = make(c);   // reads it
+  ASSERT_TRUE(fresh && builds && reads);
+  EXPECT_EQ(reads->world().timings().total, builds->world().timings().total) << "read, not built again";
+  EXPECT_EQ(reads->world().hash(), fresh->world().hash());
+  const auto& a = fresh->run();
+  const auto& b = reads->run();
+  ASSERT_GT(a.diagnostics.replans, 5u);
+  ASSERT_EQ(fresh->trajectory().size(), reads->trajectory().size());
+  for (std::size_t i = 0; i < fresh->trajectory().size(); ++i)
+    ASSERT_EQ(fresh->trajectory()[i], reads->trajectory()[i]) << "trajectory point " << i;
+  EXPECT_EQ(a.distance_m, b.distance_m);
+  EXPECT_EQ(a.max_tether_m, b.max_tether_m);
+  EXPECT_EQ(a.explored_fraction, b.explored_fraction);
+  EXPECT_EQ(a.l_max_m, b.l_max_m);
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
 }
 
 TEST(Mission, AnotherSeedAnotherMission) {

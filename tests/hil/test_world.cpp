@@ -1,7 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
 #include <limits>
 #include <string>
 #include <utility>
@@ -373,4 +378,82 @@ TEST(World, BuiltinWorldsAreTheSameOnEveryArchitecture) {
     ASSERT_TRUE(w) << g.name << ": " << err;
     EXPECT_EQ(w->hash(), g.hash) << g.name << " seed " << g.seed << std::hex << ": got 0x" << w->hash();
   }
+}
+
+// World::write / World::read, and make_world_cached (tape study's folder of built worlds): the
+// world read back is the one built, field for field, and a damaged file is built again.
+TEST(World, WrittenAndReadBackIsTheSameWorld) {
+  const std::string dir = ::testing::TempDir() + "tape-world-cache-" + std::to_string(getpid());
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+  WorldOptions o;
+  o.resolution = 0;  // the world's own, as tape sim asks
+  o.seed = 4;
+  std::string err;
+  const auto built = make_world_cached("stope-narrow", o, dir, &err);
+  ASSERT_TRUE(built) << err;
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
+  ASSERT_EQ(files.size(), 1u) << "the built world is left in the folder, nothing else";
+  const auto read = make_world_cached("stope-narrow", o, dir, &err);
+  ASSERT_TRUE(read) << err;
+  const World& a = *built;
+  const World& b = *read;
+  EXPECT_EQ(b.timings().total, a.timings().total) << "read back, not built again";
+  EXPECT_EQ(b.name(), a.name());
+  EXPECT_EQ(b.seed(), a.seed());
+  EXPECT_EQ(b.grid().origin, a.grid().origin);
+  EXPECT_EQ(b.grid().resolution, a.grid().resolution);
+  EXPECT_EQ(b.grid().voxel_count(), a.grid().voxel_count());
+  ASSERT_EQ(std::memcmp(a.cells(), b.cells(), a.grid().voxel_count()), 0);
+  EXPECT_EQ(b.hash(), a.hash());
+  EXPECT_EQ(b.home(), a.home());
+  EXPECT_EQ(b.volume().lo, a.volume().lo);
+  EXPECT_EQ(b.volume().hi, a.volume().hi);
+  EXPECT_EQ(b.entrance().enabled, a.entrance().enabled);
+  EXPECT_EQ(b.entrance().center, a.entrance().center);
+  EXPECT_EQ(b.entrance().forward, a.entrance().forward);
+  EXPECT_EQ(b.robot_radius(), a.robot_radius());
+  EXPECT_EQ(b.sensor_range(), a.sensor_range());
+  EXPECT_EQ(b.l_max(), a.l_max());
+  EXPECT_EQ(b.l_max_info().grid_max, a.l_max_info().grid_max);
+  EXPECT_EQ(b.l_max_info().cells, a.l_max_info().cells);
+  EXPECT_EQ(b.l_max_info().candidates, a.l_max_info().candidates);
+  EXPECT_EQ(b.l_max_info().farthest, a.l_max_info().farthest);
+  EXPECT_EQ(b.l_max_info().path, a.l_max_info().path);
+  EXPECT_EQ(b.free_voxels(), a.free_voxels());
+  EXPECT_EQ(b.xi_voxels(), a.xi_voxels());
+  EXPECT_EQ(b.residual_voxels(), a.residual_voxels());
+  EXPECT_EQ(b.observable(), a.observable());
+  EXPECT_EQ(b.notes(), a.notes());
+  EXPECT_EQ(b.landmarks(), a.landmarks());
+  // The private fields (Ξ's home voxel, the ball's radius) too: the bytes written again are the same.
+  std::ostringstream wa, wb;
+  ASSERT_TRUE(a.write(wa) && b.write(wb));
+  EXPECT_EQ(wa.str(), wb.str());
+  // The views are rebuilt over the cells read: the same answers.
+  const Vec3 p = a.home(), q = a.l_max_info().farthest;
+  EXPECT_EQ(b.truth().segment_free(p, q), a.truth().segment_free(p, q));
+  EXPECT_EQ(b.xi().segment_free(p, q), a.xi().segment_free(p, q));
+
+  // A file cut short is not taken: the world is built again and the file written whole.
+  std::filesystem::resize_file(files[0], std::filesystem::file_size(files[0]) / 2);
+  const auto again = make_world_cached("stope-narrow", o, dir, &err);
+  ASSERT_TRUE(again) << err;
+  EXPECT_EQ(again->hash(), a.hash());
+  EXPECT_EQ(std::filesystem::file_size(files[0]), wa.str().size());
+  std::istringstream cut(wa.str().substr(0, wa.str().size() - 1));
+  EXPECT_FALSE(World::read(cut, &err));
+  EXPECT_EQ(err, "the world is damaged or cut short");
+  std::istringstream junk("not a world at all");
+  EXPECT_FALSE(World::read(junk, &err));
+  EXPECT_EQ(err, "not a world written by this build of tape");
+
+  // Other options are another world, in another file.
+  o.robot_radius = 0.4;
+  ASSERT_TRUE(make_world_cached("stope-narrow", o, dir, &err)) << err;
+  std::size_t n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) n += e.is_regular_file();
+  EXPECT_EQ(n, 2u);
+  std::filesystem::remove_all(dir, ec);
 }

@@ -96,7 +96,7 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   wo.home = c.home;
   wo.robot_radius = c.robot_radius;
   wo.sensor_range = c.lidar.range;
-  m->world_ = make_world(c.world, wo, error);
+  m->world_ = make_world_cached(c.world, wo, c.world_cache, error);
   if (!m->world_) return nullptr;
   const World& w = *m->world_;
   m->config_.resolution = w.grid().resolution;  // 0 was the world's own

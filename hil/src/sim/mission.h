@@ -45,6 +45,7 @@ class TrueTether;
 
 struct MissionConfig {
   std::string world = "stope-incline";  // a built-in name or a file (.bt/.ot/.stl/.obj/.ply)
+  std::string world_cache;  // a folder of built worlds (make_world_cached: tape study's); empty: none
   std::optional<Vec3> home;             // required for file worlds
   std::uint64_t seed = 1;
   planner::PlannerKind planner = planner::PlannerKind::kTape;

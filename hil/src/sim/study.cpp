@@ -147,11 +147,14 @@ bool spec_from_json(const nlohmann::json& j, StudySpec* s, std::string* error) {
 
 // ---- Workers ----------------------------------------------------------------------------------
 
-std::vector<std::string> worker_arguments(const StudyMission& m) {
+std::vector<std::string> worker_arguments(const StudyMission& m, const RunnerOptions* runner) {
   std::vector<std::string> a{"sim", "--world", m.world, "--planner", m.planner, "--seed", std::to_string(m.seed)};
   const auto rest = mission_arguments(m.config);
   a.insert(a.end(), rest.begin(), rest.end());
-  a.insert(a.end(), {"--json", "-", "--no-progress", "--study-worker"});
+  a.insert(a.end(), {"--json", "-", "--no-progress"});
+  if (!runner) return a;
+  a.push_back("--study-worker");
+  if (!runner->world_cache.empty()) a.insert(a.end(), {"--world-cache", runner->world_cache});
   return a;
 }
 
@@ -372,7 +375,7 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
       });
       const auto [po, pe] = paths(i);
       pid_t pid = 0;
-      const std::string e = spawn_worker(o.exe, worker_arguments(missions[i]), po, pe, &pid);
+      const std::string e = spawn_worker(o.exe, worker_arguments(missions[i], &o), po, pe, &pid);
       if (!e.empty()) {
         (*out)[i].error = e;
         ++done;

@@ -75,9 +75,12 @@ struct WorkerOutcome {
   double max_rss_mib = 0;
 };
 
+struct RunnerOptions;
 // The worker's command line after the executable: `sim --world … --planner … --seed … <mission
-// arguments> --json - --no-progress`.
-std::vector<std::string> worker_arguments(const StudyMission& m);
+// arguments> --json - --no-progress`, then for run_missions' workers (`runner`) the hidden
+// `--study-worker` (a fast exit) and `--world-cache DIR`. Without `runner`: the command that
+// reproduces a mission by itself.
+std::vector<std::string> worker_arguments(const StudyMission& m, const RunnerOptions* runner = nullptr);
 
 struct RunnerOptions {
   std::string exe;                // the tape binary (/proc/self/exe)
@@ -85,6 +88,7 @@ struct RunnerOptions {
   double worker_timeout_s = 0;    // wall seconds per mission, 0: none; past it the worker is killed
   bool progress = false;          // the progress bar on stderr
   std::string work_dir;           // the workers' stdout/stderr files (exists, writable)
+  std::string world_cache;        // make_world_cached's folder for the workers; empty: none
 };
 
 // Runs every mission, `jobs` workers at a time, and fills (*out)[i] for missions[i]. Returns false

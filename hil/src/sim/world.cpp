@@ -95,7 +95,10 @@ struct World::Views {
   explicit Views(const World& w) : truth(w, World::kSolid, 0), xi(w, World::kXi, World::kXi) {}
 };
 
+World::World() = default;
 World::~World() = default;
+
+void World::make_views() { views_ = std::make_unique<World::Views>(*this); }
 
 const planner::CollisionSpace& World::truth() const { return views_->truth; }
 const planner::CollisionSpace& World::xi() const { return views_->xi; }
@@ -315,7 +318,7 @@ std::unique_ptr<World> WorldBuilder::build(const Vec3& home, const std::optional
   if (w->entrance_.enabled) w->entrance_.forward.normalize();
   w->robot_radius_ = opt_.robot_radius;
   w->sensor_range_ = opt_.sensor_range;
-  w->views_ = std::make_unique<World::Views>(*w);
+  w->make_views();
   w->timings_.generate = seconds_since(start_);
   if (!w->finish(opt_, design_volume, cut_x, error)) return nullptr;
   return w;

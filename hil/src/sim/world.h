@@ -28,6 +28,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <iosfwd>
 #include <memory>
 #include <optional>
 #include <string>
@@ -137,9 +138,15 @@ class World {
   // Named points of a built-in world ("pocket": the centre of a chamber behind a narrow passage).
   const std::vector<std::pair<std::string, Vec3>>& landmarks() const { return landmarks_; }
 
+  // The whole world as bytes, and back (world_cache.cpp): read() of write()'s bytes is the same
+  // world to the bit, every field (the collision views are rebuilt). False / null with one line in
+  // *error on a stream error or bytes this build did not write. Time and memory: O(voxels).
+  bool write(std::ostream& out) const;
+  static std::unique_ptr<World> read(std::istream& in, std::string* error);
+
  private:
   friend class WorldBuilder;
-  World() = default;
+  World();  // out of line, as ~World: Views is complete only in world.cpp
   bool finish(const WorldOptions& o, const std::optional<Aabb>& design_volume, double cut_x,
               std::string* error);
   void flood_connected(std::uint32_t start);
@@ -148,6 +155,7 @@ class World {
   void compute_volume(const std::optional<Aabb>& design_volume, double cut_x);
   void compute_l_max();
   void compute_observable();
+  void make_views();  // truth() and xi() over cells_
 
   std::string name_;
   std::uint64_t seed_ = 0;
@@ -256,6 +264,16 @@ std::unique_ptr<World> load_octomap_world(const std::string& path, const WorldOp
                                           std::string* error);
 std::unique_ptr<World> load_mesh_world(const std::string& path, const WorldOptions& options,
                                        std::string* error);
+
+// make_world() through a folder of built worlds, for `tape study`, whose seven planners fly each
+// built-in world and seed: the first mission builds it and leaves it in `dir` (written to a
+// temporary name, then renamed), the others read it back (World::read: the same world to the
+// bit). The file's name holds every WorldOptions field, so other options build another world.
+// File worlds, an empty `dir`, and a file that cannot be read or written fall back to building
+// (the folder is only ever a saving). The folder must be the study's own: a world left by another
+// build of tape would be taken as it is.
+std::unique_ptr<World> make_world_cached(const std::string& name_or_path, const WorldOptions& options,
+                                         const std::string& dir, std::string* error);
 
 // Share of the world's observable free voxels that the planner map knows (free or occupied).
 // Same resolution and aligned origin: voxel by voxel; otherwise each observable voxel's centre is
