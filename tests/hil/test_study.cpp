@@ -4,9 +4,11 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mission_options.h"
@@ -194,6 +196,49 @@ TEST(StudyMissionOptions, WorkerArgumentsReproduceTheConfiguration) {
   EXPECT_EQ(b.tether_reserve, c.tether_reserve);
   EXPECT_TRUE(b.can);
   EXPECT_EQ(b.can_faults, "loss=0.1");
+}
+
+// A study's workers get the hidden flags; the command that reproduces a failed mission does not.
+TEST(StudyMissionOptions, WorkerArgumentsForTheStudyAndForAReproduction) {
+  const std::vector<StudyMission> ms = expand_study(small_spec());
+  const std::vector<std::string> alone = worker_arguments(ms[0]);
+  const std::string cache = "/tmp/w/0";
+  const std::vector<std::string> worker = worker_arguments(ms[0], &cache);
+  ASSERT_EQ(worker.size(), alone.size() + 3);
+  EXPECT_TRUE(std::equal(alone.begin(), alone.end(), worker.begin()));
+  EXPECT_EQ(std::vector<std::string>(worker.end() - 3, worker.end()),
+            (std::vector<std::string>{"--study-worker", "--world-cache", "/tmp/w/0"}));
+  EXPECT_EQ(std::count(alone.begin(), alone.end(), "--study-worker"), 0);
+  const std::string none;
+  EXPECT_EQ(worker_arguments(ms[0], &none).back(), "--study-worker");
+}
+
+// Longest first: a world not started yet, then the world whose missions take longest; within a
+// world, seed by seed.
+TEST(StudyRun, WorkersStartLongestFirst) {
+  std::vector<StudyMission> ms(7);
+  const char* worlds[] = {"a", "a", "a", "a", "b", "b", "c"};
+  const std::uint64_t seeds[] = {1, 2, 1, 2, 1, 1, 1};  // a: two planners × seeds 1, 2
+  for (std::size_t i = 0; i < ms.size(); ++i) {
+    ms[i].index = i;
+    ms[i].world = worlds[i];
+    ms[i].seed = seeds[i];
+  }
+  SpawnOrder order(ms);
+  using Running = std::vector<std::pair<std::size_t, double>>;
+  EXPECT_EQ(order.next({}), 0u);                    // every world unstarted: the plan's first
+  EXPECT_EQ(order.next(Running{{0, 1.0}}), 4u);     // b and c unstarted: b, the first of them
+  EXPECT_EQ(order.next(Running{{0, 2.0}, {4, 1.0}}), 6u);  // c unstarted
+  // None done: a's running mission has taken longer than b's (lower bounds 4 s and 3 s); a's
+  // seed 1 again before its seed 2.
+  EXPECT_EQ(order.next(Running{{0, 4.0}, {4, 3.0}}), 2u);
+  order.finished(0, 10.0);
+  order.finished(4, 20.0);  // b's missions take twice a's
+  EXPECT_EQ(order.next(Running{{2, 1.0}}), 5u);
+  EXPECT_FALSE(order.empty());
+  EXPECT_EQ(order.next(Running{{2, 2.0}, {5, 1.0}}), 1u);  // only a is left: seed 2
+  EXPECT_EQ(order.next(Running{{2, 2.0}, {5, 1.0}}), 3u);
+  EXPECT_TRUE(order.empty());
 }
 
 TEST(StudyMissionOptions, BadValuesNameTheField) {

@@ -239,6 +239,9 @@ TEST_F(StudyDir, StudyTinyShardsMergeAndFigures) {
     EXPECT_GT(std::stod(r.at("distance_m")), 1.0);  // it flew
     EXPECT_GT(std::stod(r.at("l_max_m")), 10.0);
   }
+  // Nothing of the run is left beside the results: no staging, no work folder, no world cache.
+  for (const auto& e : fs::directory_iterator(path("whole")))
+    EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
   // The header holds the required columns.
   const std::string head = slurp(path("whole/results.csv")).substr(0, slurp(path("whole/results.csv")).find('\n'));
   EXPECT_EQ(head.rfind("mission,world,planner,seed,", 0), 0u) << head;

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -147,14 +148,14 @@ bool spec_from_json(const nlohmann::json& j, StudySpec* s, std::string* error) {
 
 // ---- Workers ----------------------------------------------------------------------------------
 
-std::vector<std::string> worker_arguments(const StudyMission& m, const RunnerOptions* runner) {
+std::vector<std::string> worker_arguments(const StudyMission& m, const std::string* world_cache) {
   std::vector<std::string> a{"sim", "--world", m.world, "--planner", m.planner, "--seed", std::to_string(m.seed)};
   const auto rest = mission_arguments(m.config);
   a.insert(a.end(), rest.begin(), rest.end());
   a.insert(a.end(), {"--json", "-", "--no-progress"});
-  if (!runner) return a;
+  if (!world_cache) return a;
   a.push_back("--study-worker");
-  if (!runner->world_cache.empty()) a.insert(a.end(), {"--world-cache", runner->world_cache});
+  if (!world_cache->empty()) a.insert(a.end(), {"--world-cache", *world_cache});
   return a;
 }
 
@@ -275,70 +276,55 @@ WorkerOutcome outcome_of(int status, const rusage& ru, bool killed_for_time, dou
   return w;
 }
 
-// The order workers start in: longest first, so that the cores finish together. A mission's
-// length is guessed from its world's: the mean wall time of that world's missions done so far,
-// or, while none is done, the longest a running one has taken yet (a lower bound); a world not
-// started yet goes first. Within a world, the plan's order. Only the start order changes: rows
-// are kept by index. (The default study in plan order ended with hall missions of ~9 s: 4.6 s
-// of one core idle at the end, stop 35.)
-class SpawnOrder {
- public:
-  explicit SpawnOrder(const std::vector<StudyMission>& missions) {
-    for (std::size_t i = 0; i < missions.size(); ++i) {
-      std::size_t w = 0;
-      while (w < worlds_.size() && worlds_[w].name != missions[i].world) ++w;
-      if (w == worlds_.size()) worlds_.push_back({missions[i].world, {}, 0, 0.0, 0});
-      worlds_[w].pending.push_back(i);
-      world_of_.push_back(w);
-    }
-  }
-  bool empty() const {
-    for (const World& w : worlds_)
-      if (w.next < w.pending.size()) return false;
-    return true;
-  }
-  // The next mission to start; `elapsed(i)` is how long running mission i has run.
-  template <class Elapsed>
-  std::size_t next(const std::vector<std::size_t>& running, Elapsed elapsed) {
-    std::size_t best = worlds_.size();
-    double best_guess = 0.0;
-    for (std::size_t w = 0; w < worlds_.size(); ++w) {
-      World& wd = worlds_[w];
-      if (wd.next >= wd.pending.size()) continue;
-      double guess = std::numeric_limits<double>::infinity();  // not started yet
-      if (wd.done > 0) {
-        guess = wd.wall / static_cast<double>(wd.done);
-      } else if (wd.next > 0) {
-        guess = 0.0;
-        for (std::size_t i : running)
-          if (world_of_[i] == w) guess = std::max(guess, elapsed(i));
-      }
-      if (best == worlds_.size() || guess > best_guess) {
-        best = w;
-        best_guess = guess;
-      }
-    }
-    return worlds_[best].pending[worlds_[best].next++];
-  }
-  void finished(std::size_t i, double wall_s) {
-    World& w = worlds_[world_of_[i]];
-    w.wall += wall_s;
-    ++w.done;
-  }
-
- private:
-  struct World {
-    std::string name;
-    std::vector<std::size_t> pending;  // plan order
-    std::size_t next;
-    double wall;
-    std::size_t done;
-  };
-  std::vector<World> worlds_;
-  std::vector<std::size_t> world_of_;
-};
-
 }  // namespace
+
+SpawnOrder::SpawnOrder(const std::vector<StudyMission>& missions) {
+  for (std::size_t i = 0; i < missions.size(); ++i) {
+    std::size_t w = 0;
+    while (w < queues_.size() && queues_[w].world != missions[i].world) ++w;
+    if (w == queues_.size()) queues_.push_back({missions[i].world, {}, 0, 0.0, 0});
+    queues_[w].pending.push_back(i);
+    queue_of_.push_back(w);
+  }
+  // Seed by seed: a world and seed's missions (its planners, its sweep values) one after another.
+  for (Queue& q : queues_)
+    std::stable_sort(q.pending.begin(), q.pending.end(),
+                     [&](std::size_t x, std::size_t y) { return missions[x].seed < missions[y].seed; });
+}
+
+bool SpawnOrder::empty() const {
+  for (const Queue& q : queues_)
+    if (q.next < q.pending.size()) return false;
+  return true;
+}
+
+std::size_t SpawnOrder::next(const std::vector<std::pair<std::size_t, double>>& running) {
+  std::size_t best = queues_.size();
+  double best_guess = 0.0;
+  for (std::size_t w = 0; w < queues_.size(); ++w) {
+    Queue& q = queues_[w];
+    if (q.next >= q.pending.size()) continue;
+    double guess = std::numeric_limits<double>::infinity();  // not started yet
+    if (q.done > 0) {
+      guess = q.wall / static_cast<double>(q.done);
+    } else if (q.next > 0) {
+      guess = 0.0;
+      for (const auto& [i, t] : running)
+        if (queue_of_[i] == w) guess = std::max(guess, t);
+    }
+    if (best == queues_.size() || guess > best_guess) {
+      best = w;
+      best_guess = guess;
+    }
+  }
+  return queues_[best].pending[queues_[best].next++];
+}
+
+void SpawnOrder::finished(std::size_t i, double wall_s) {
+  Queue& q = queues_[queue_of_[i]];
+  q.wall += wall_s;
+  ++q.done;
+}
 
 bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions& o, std::vector<WorkerOutcome>* out) {
   out->assign(missions.size(), WorkerOutcome{});
@@ -357,29 +343,45 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
     const std::string base = o.work_dir + "/mission-" + std::to_string(missions[i].index);
     return std::make_pair(base + ".out", base + ".err");
   };
+  // The world cache's folder of each world and seed, removed once its last mission is done.
+  std::map<std::pair<std::string, std::uint64_t>, std::size_t> group_ids;
+  std::vector<std::size_t> group_of(missions.size()), group_left;
+  for (std::size_t i = 0; i < missions.size(); ++i) {
+    const auto [it, fresh] = group_ids.emplace(std::make_pair(missions[i].world, missions[i].seed), group_left.size());
+    if (fresh) group_left.push_back(0);
+    group_of[i] = it->second;
+    ++group_left[it->second];
+  }
+  auto cache_dir = [&](std::size_t i) {
+    return o.world_cache.empty() ? std::string() : o.world_cache + "/" + std::to_string(group_of[i]);
+  };
+  auto mission_done = [&](std::size_t i) {
+    if (--group_left[group_of[i]] == 0 && !o.world_cache.empty()) {
+      std::error_code ec;
+      std::filesystem::remove_all(cache_dir(i), ec);
+    }
+  };
   std::vector<Running> running;
   SpawnOrder order(missions);
-  std::vector<std::size_t> running_i;  // the running missions' indices, for the order's guesses
+  std::vector<std::pair<std::size_t, double>> running_for;  // (index, seconds run): the order's guesses
   std::size_t done = 0, failed = 0;
   const std::size_t jobs = static_cast<std::size_t>(std::max(1, o.jobs));
   auto last_draw = t0 - std::chrono::seconds(1);
   bool reaped = true;
   while (done < missions.size() && !g_stop) {
     while (running.size() < jobs && !order.empty()) {
-      running_i.clear();
-      for (const Running& r : running) running_i.push_back(r.i);
-      const std::size_t i = order.next(running_i, [&](std::size_t k) {
-        for (const Running& r : running)
-          if (r.i == k) return seconds_since(r.start);
-        return 0.0;
-      });
+      running_for.clear();
+      for (const Running& r : running) running_for.emplace_back(r.i, seconds_since(r.start));
+      const std::size_t i = order.next(running_for);
       const auto [po, pe] = paths(i);
       pid_t pid = 0;
-      const std::string e = spawn_worker(o.exe, worker_arguments(missions[i], &o), po, pe, &pid);
+      const std::string cache = cache_dir(i);
+      const std::string e = spawn_worker(o.exe, worker_arguments(missions[i], &cache), po, pe, &pid);
       if (!e.empty()) {
         (*out)[i].error = e;
         ++done;
         ++failed;
+        mission_done(i);
         continue;
       }
       running.push_back({pid, i, std::chrono::steady_clock::now()});
@@ -401,6 +403,7 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
         w = outcome_of(status, ru, running[r].killed_for_time, o.worker_timeout_s, po, pe);
         w.wall_s = seconds_since(running[r].start);
         order.finished(i, w.wall_s);
+        mission_done(i);
         std::error_code ec;
         std::filesystem::remove(po, ec);
         std::filesystem::remove(pe, ec);

@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim/mission.h"
@@ -75,12 +76,11 @@ struct WorkerOutcome {
   double max_rss_mib = 0;
 };
 
-struct RunnerOptions;
 // The worker's command line after the executable: `sim --world … --planner … --seed … <mission
-// arguments> --json - --no-progress`, then for run_missions' workers (`runner`) the hidden
-// `--study-worker` (a fast exit) and `--world-cache DIR`. Without `runner`: the command that
-// reproduces a mission by itself.
-std::vector<std::string> worker_arguments(const StudyMission& m, const RunnerOptions* runner = nullptr);
+// arguments> --json - --no-progress`, then for run_missions' workers (`world_cache` given) the
+// hidden `--study-worker` (a fast exit) and, unless it is empty, `--world-cache DIR`. Without it:
+// the command that reproduces a mission by itself.
+std::vector<std::string> worker_arguments(const StudyMission& m, const std::string* world_cache = nullptr);
 
 struct RunnerOptions {
   std::string exe;                // the tape binary (/proc/self/exe)
@@ -88,7 +88,38 @@ struct RunnerOptions {
   double worker_timeout_s = 0;    // wall seconds per mission, 0: none; past it the worker is killed
   bool progress = false;          // the progress bar on stderr
   std::string work_dir;           // the workers' stdout/stderr files (exists, writable)
-  std::string world_cache;        // make_world_cached's folder for the workers; empty: none
+  // make_world_cached's folder: one subfolder for each world and seed, removed when its last
+  // mission is done (so a study holds few worlds at a time); empty: every worker builds its own
+  std::string world_cache;
+};
+
+// The order run_missions starts workers in: longest first, so that the cores finish together. A
+// mission's length is guessed from its world's: the mean wall time of that world's missions done
+// so far, or, while none is done, the longest a running one has taken yet (a lower bound); a
+// world not started yet goes first. Within a world, seed by seed (a seed's planners and sweep
+// values one after another, so its world is read from the cache, then freed), each seed in the
+// plan's order. Only the start order
+// changes: rows are kept by index. (The default study in plan order ended with hall missions of
+// ~9 s: 4.6 s of one core idle at the end, STUDY_LOG.md stop 35.) Time: O(worlds + running) a call.
+class SpawnOrder {
+ public:
+  explicit SpawnOrder(const std::vector<StudyMission>& missions);
+  bool empty() const;  // every mission handed out
+  // The next mission's index in `missions` (not empty()); `running` holds each running mission's
+  // index and how long it has run, in seconds.
+  std::size_t next(const std::vector<std::pair<std::size_t, double>>& running);
+  void finished(std::size_t i, double wall_s);
+
+ private:
+  struct Queue {  // one world's missions
+    std::string world;
+    std::vector<std::size_t> pending;  // plan order
+    std::size_t next;
+    double wall;
+    std::size_t done;
+  };
+  std::vector<Queue> queues_;
+  std::vector<std::size_t> queue_of_;
 };
 
 // Runs every mission, `jobs` workers at a time, and fills (*out)[i] for missions[i]. Returns false
