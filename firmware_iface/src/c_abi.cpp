@@ -206,6 +206,8 @@ tape_status tape_planner_grid(const tape_planner* planner, double origin[3], dou
   return TAPE_OK;
 }
 
+uint32_t tape_planner_abi_version(void) noexcept { return TAPE_PLANNER_ABI_VERSION; }
+
 const char* tape_status_string(tape_status s) noexcept {
   switch (s) {
     case TAPE_OK: return "ok";

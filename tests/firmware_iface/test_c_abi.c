@@ -54,6 +54,8 @@ int main(void) {
   CHECK(raw != NULL, "no memory");
   if (!raw) return 1;
   tape_planner* p = NULL;
+  CHECK(tape_planner_abi_version() == TAPE_PLANNER_ABI_VERSION, "library ABI %u, header %d",
+        (unsigned)tape_planner_abi_version(), TAPE_PLANNER_ABI_VERSION);
   CHECK(tape_planner_init(NULL, size, &limits, &config, &p) == TAPE_ERR_NULL, "NULL memory");
   CHECK(tape_planner_init(raw, size - 1, &limits, &config, &p) == TAPE_ERR_MEMORY_SIZE, "short block");
   CHECK(tape_planner_init(raw + 8, size, &limits, &config, &p) == TAPE_ERR_MEMORY_ALIGN, "misaligned block");

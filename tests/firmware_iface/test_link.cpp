@@ -123,6 +123,12 @@ TEST(LinkProtocol, PayloadChecks) {
   ASSERT_EQ(lk::decode(buf + 16, n - 16, &hq), lk::DecodeError::kOk);
   EXPECT_EQ(hq.mission.tether_reserve, 0.125);
   EXPECT_EQ(hq.mission.max_sorties, 2u);
+  double reserve_at_144 = 0;  // the offsets of VEHICLE_LINK.md
+  std::uint32_t sorties_at_152 = 0;
+  std::memcpy(&reserve_at_144, buf + 16 + 144, 8);
+  std::memcpy(&sorties_at_152, buf + 16 + 152, 4);
+  EXPECT_EQ(reserve_at_144, 0.125);
+  EXPECT_EQ(sorties_at_152, 2u);
   buf[16 + 156] = 1;  // the reserved bytes after the sorties
   EXPECT_EQ(lk::decode(buf + 16, n - 16, &hq), lk::DecodeError::kBadValue);
   hello.mission.tether_reserve = std::numeric_limits<double>::quiet_NaN();
@@ -212,6 +218,16 @@ TEST(LinkProtocol, OutputRoundTripAndBounds) {
   EXPECT_EQ(q.diag.frontier_capped_cycles, 8u);
   EXPECT_EQ(q.diag.clusters_dropped_max, 9u);
   EXPECT_EQ(q.diag.frontier_overflow_max, 10u);
+  std::uint64_t capped_at_288 = 0;  // the offsets of VEHICLE_LINK.md
+  std::uint32_t dropped_at_296 = 0, overflow_at_300 = 0, contacts_at_304 = 0;
+  std::memcpy(&capped_at_288, buf + 16 + 288, 8);
+  std::memcpy(&dropped_at_296, buf + 16 + 296, 4);
+  std::memcpy(&overflow_at_300, buf + 16 + 300, 4);
+  std::memcpy(&contacts_at_304, buf + 16 + 304, 4);
+  EXPECT_EQ(capped_at_288, 8u);
+  EXPECT_EQ(dropped_at_296, 9u);
+  EXPECT_EQ(overflow_at_300, 10u);
+  EXPECT_EQ(contacts_at_304, 3u);
   EXPECT_EQ(q.diag.contacts_max, 3u);
   EXPECT_EQ(q.setpoints[255][0], o.setpoints[255][0]);  // bit for bit
   o.changes_consumed = 101;  // more taken than received: impossible

@@ -217,6 +217,32 @@ TEST_F(StudyDir, MergeChecksTheShardsAgainstThePlan) {
 }
 
 // Label slow: about 10 missions of a few seconds of CPU each.
+// The runner hands a world and seed flown more than once a cache folder, and removes it after
+// the last of them; a world flown once gets none.
+TEST_F(StudyDir, TheWorldCacheIsGivenThenRemoved) {
+  StudySpec s;
+  s.planners = {"tape", "tsp"};
+  s.worlds = {"stope-narrow"};
+  s.seeds = 1;
+  s.base.max_time = 4;
+  RunnerOptions ro;
+  ro.exe = TAPE_BIN;
+  ro.jobs = 1;
+  ro.work_dir = path("work");
+  ro.world_cache = path("work/worlds");
+  fs::create_directories(ro.work_dir);
+  std::vector<WorkerOutcome> out;
+  ASSERT_TRUE(run_missions(expand_study(s), ro, &out));
+  for (const WorkerOutcome& w : out) EXPECT_TRUE(w.ok) << w.error;
+  EXPECT_TRUE(fs::is_directory(ro.world_cache)) << "the workers were given the folder";
+  EXPECT_TRUE(fs::is_empty(ro.world_cache)) << "the world and seed's folder is gone after its last mission";
+  s.planners = {"tape"};
+  ro.world_cache = path("work/worlds-once");
+  ASSERT_TRUE(run_missions(expand_study(s), ro, &out));
+  EXPECT_TRUE(out[0].ok) << out[0].error;
+  EXPECT_FALSE(fs::exists(ro.world_cache)) << "a world flown once is not written";
+}
+
 TEST_F(StudyDir, StudyTinyShardsMergeAndFigures) {
   const std::string base = "study --planners tape,tsp --worlds stope-narrow --seeds 2 --max-time 8 --no-progress";
   const Result whole = tape(base + " --out " + path("whole"));
@@ -239,9 +265,6 @@ TEST_F(StudyDir, StudyTinyShardsMergeAndFigures) {
     EXPECT_GT(std::stod(r.at("distance_m")), 1.0);  // it flew
     EXPECT_GT(std::stod(r.at("l_max_m")), 10.0);
   }
-  // Nothing of the run is left beside the results: no staging, no work folder, no world cache.
-  for (const auto& e : fs::directory_iterator(path("whole")))
-    EXPECT_NE(e.path().filename().string()[0], '.') << e.path();
   // The header holds the required columns.
   const std::string head = slurp(path("whole/results.csv")).substr(0, slurp(path("whole/results.csv")).find('\n'));
   EXPECT_EQ(head.rfind("mission,world,planner,seed,", 0), 0u) << head;

@@ -445,6 +445,11 @@ TEST(World, WrittenAndReadBackIsTheSameWorld) {
   std::istringstream cut(wa.str().substr(0, wa.str().size() - 1));
   EXPECT_FALSE(World::read(cut, &err));
   EXPECT_EQ(err, "the world is damaged or cut short");
+  std::string flipped = wa.str();
+  flipped[200] ^= World::kSolid;  // a voxel of the grid, its solid bit: the hash tells
+  std::istringstream bad(flipped);
+  EXPECT_FALSE(World::read(bad, &err));
+  EXPECT_EQ(err, "the world is damaged or cut short");
   std::istringstream junk("not a world at all");
   EXPECT_FALSE(World::read(junk, &err));
   EXPECT_EQ(err, "not a world written by this build of tape");

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "map_fixture.h"
+#include "tape/planner/explorer.h"
 #include "tape/planner/global_planner.h"
 #include "tape/rt/alloc_guard.h"
 
@@ -98,6 +99,49 @@ TEST(GlobalPlanner, ClustersBeyondTheCapacityAreCounted) {
   EXPECT_EQ(out.clusters, 3u);
   EXPECT_EQ(out.clusters_dropped, full.clusters - 3);
   EXPECT_TRUE(out.have_goal);
+}
+
+// The mission's count of it: the solving cycles that reached the capacity, and the most left out.
+TEST(GlobalPlanner, TheExplorerCountsTheCyclesThatReachedTheCapacity) {
+  ExplorerLimits l;
+  l.map = tape::test::box_limits(30, 20, 6, 0.25, 0.5);
+  l.global.frontier.max_clusters = 3;
+  rt::MemoryPlan plan;
+  Explorer::plan(plan, l);
+  rt::MemoryBlock block = rt::MemoryBlock::allocate(plan.total_bytes());
+  rt::Carver c(plan, block);
+  auto e = std::make_unique<Explorer>();
+  ASSERT_TRUE(e->init(c, l) && c.complete()) << c.error();
+  const Vec3 home(2, 10, 3);
+  e->start(home, ExplorerConfig{});
+  // The Room's map (above), set in the explorer's own.
+  PlannerMap& m = e->map();
+  const auto& g = m.grid();
+  auto fill = [&](const Vec3& lo, const Vec3& hi, Occupancy st) {
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x) {
+          const Vec3 p = g.center(x, y, z);
+          if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) m.set(x, y, z, st);
+        }
+  };
+  fill(Vec3(0, 0, 0), Vec3(30, 20, 0.6), Occupancy::kOccupied);
+  fill(Vec3(0, 0, 5.4), Vec3(30, 20, 6), Occupancy::kOccupied);
+  fill(Vec3(0.6, 0.6, 0.6), Vec3(16, 19.4, 5.4), Occupancy::kFree);
+  PlannerInput in;
+  in.position = home;
+  const GlobalOutput& g1 = e->global_cycle(in);
+  ASSERT_FALSE(g1.idle);
+  ASSERT_GT(g1.clusters_dropped, 0u);
+  EXPECT_EQ(e->diagnostics().frontier_capped_cycles, 1u);
+  EXPECT_EQ(e->diagnostics().clusters_dropped_max, g1.clusters_dropped);
+  EXPECT_EQ(e->diagnostics().frontier_overflow_max, 0u);
+  in.now += 100'000'000;
+  const GlobalOutput& g2 = e->global_cycle(in);  // nothing changed: the last tour kept
+  ASSERT_TRUE(g2.idle);
+  EXPECT_EQ(e->diagnostics().frontier_capped_cycles, 1u) << "an idle cycle solves nothing";
+  e->start(home, ExplorerConfig{});
+  EXPECT_EQ(e->diagnostics().frontier_capped_cycles, 0u) << "a new mission counts afresh";
 }
 
 TEST(GlobalPlanner, NothingLeftMeansReturnHome) {

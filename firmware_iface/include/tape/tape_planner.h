@@ -170,6 +170,11 @@ tape_status tape_planner_local_step(tape_planner* planner, const tape_input* in,
 /* The voxel grid: voxel (x, y, z) spans origin + [x, x + 1) * resolution, ...; 0 <= x < dims[0]. */
 tape_status tape_planner_grid(const tape_planner* planner, double origin[3], double* resolution, int32_t dims[3]) TAPE_NOEXCEPT;
 
+/* The TAPE_PLANNER_ABI_VERSION this library was built with. A caller built against another
+ * header must not call it further (the structs differ): check at start-up that it equals the
+ * header's. O(1). */
+uint32_t tape_planner_abi_version(void) TAPE_NOEXCEPT;
+
 /* "ok", "a required pointer is NULL", ...: a static string. */
 const char* tape_status_string(tape_status status) TAPE_NOEXCEPT;
 

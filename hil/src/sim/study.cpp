@@ -352,8 +352,10 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
     group_of[i] = it->second;
     ++group_left[it->second];
   }
-  auto cache_dir = [&](std::size_t i) {
-    return o.world_cache.empty() ? std::string() : o.world_cache + "/" + std::to_string(group_of[i]);
+  const std::vector<std::size_t> group_size = group_left;
+  auto cache_dir = [&](std::size_t i) {  // none for a world flown once: nothing to save
+    if (o.world_cache.empty() || group_size[group_of[i]] < 2) return std::string();
+    return o.world_cache + "/" + std::to_string(group_of[i]);
   };
   auto mission_done = [&](std::size_t i) {
     if (--group_left[group_of[i]] == 0 && !o.world_cache.empty()) {

@@ -88,19 +88,20 @@ struct RunnerOptions {
   double worker_timeout_s = 0;    // wall seconds per mission, 0: none; past it the worker is killed
   bool progress = false;          // the progress bar on stderr
   std::string work_dir;           // the workers' stdout/stderr files (exists, writable)
-  // make_world_cached's folder: one subfolder for each world and seed, removed when its last
-  // mission is done (so a study holds few worlds at a time); empty: every worker builds its own
+  // make_world_cached's folder: one subfolder for each world and seed flown more than once,
+  // removed when its last mission is done; empty: every worker builds its own world. (Two
+  // missions of a world and seed that start together both build it.)
   std::string world_cache;
 };
 
 // The order run_missions starts workers in: longest first, so that the cores finish together. A
 // mission's length is guessed from its world's: the mean wall time of that world's missions done
 // so far, or, while none is done, the longest a running one has taken yet (a lower bound); a
-// world not started yet goes first. Within a world, seed by seed (a seed's planners and sweep
-// values one after another, so its world is read from the cache, then freed), each seed in the
-// plan's order. Only the start order
+// world not started yet goes first. Within a world, by ascending seed (a seed's planners and
+// sweep values one after another, so its world is read from the cache, then freed), each seed's
+// missions in the plan's order. Only the start order
 // changes: rows are kept by index. (The default study in plan order ended with hall missions of
-// ~9 s: 4.6 s of one core idle at the end, STUDY_LOG.md stop 35.) Time: O(worlds + running) a call.
+// ~9 s: 4.6 s of one core idle at the end, STUDY_LOG.md stop 35.) Time: O(worlds × running) a call.
 class SpawnOrder {
  public:
   explicit SpawnOrder(const std::vector<StudyMission>& missions);

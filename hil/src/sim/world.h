@@ -140,7 +140,9 @@ class World {
 
   // The whole world as bytes, and back (world_cache.cpp): read() of write()'s bytes is the same
   // world to the bit, every field (the collision views are rebuilt). False / null with one line in
-  // *error on a stream error or bytes this build did not write. Time and memory: O(voxels).
+  // *error on a stream error, or bytes this build did not write: cut short, sizes out of range,
+  // observable indices outside the grid, or solid bits that do not give the hash written with
+  // them. Time and memory: O(voxels).
   bool write(std::ostream& out) const;
   static std::unique_ptr<World> read(std::istream& in, std::string* error);
 
@@ -156,6 +158,7 @@ class World {
   void compute_l_max();
   void compute_observable();
   void make_views();  // truth() and xi() over cells_
+  static std::unique_ptr<World> read_checked(std::istream& in, std::string* error);  // read() but may throw bad_alloc
 
   std::string name_;
   std::uint64_t seed_ = 0;

@@ -3,10 +3,12 @@
 // `tape world info W --no-flight`; reading it back is a few milliseconds).
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <istream>
+#include <new>
 #include <ostream>
 #include <type_traits>
 
@@ -17,7 +19,7 @@ namespace tape::hil {
 namespace {
 
 constexpr char kMagic[8] = {'T', 'A', 'P', 'E', 'W', 'R', 'L', 'D'};
-constexpr std::uint32_t kFormat = 1;  // raise when a field is added to World
+constexpr std::uint32_t kFormat = 2;  // raise when the layout changes (a field added to World)
 
 class Out {
  public:
@@ -30,9 +32,10 @@ class Out {
   void vec3(const Vec3& v) {
     for (int k = 0; k < 3; ++k) pod(v[k]);
   }
+  void raw(const void* p, std::size_t n) { o_.write(static_cast<const char*>(p), static_cast<std::streamsize>(n)); }
   void bytes(const void* p, std::size_t n) {
     pod(static_cast<std::uint64_t>(n));
-    o_.write(static_cast<const char*>(p), static_cast<std::streamsize>(n));
+    raw(p, n);
   }
   void str(const std::string& s) { bytes(s.data(), s.size()); }
 
@@ -146,7 +149,8 @@ bool World::write(std::ostream& out) const {
   w.pod(static_cast<std::uint64_t>(free_voxels_));
   w.pod(static_cast<std::uint64_t>(xi_voxels_));
   w.pod(static_cast<std::uint64_t>(residual_voxels_));
-  w.bytes(observable_.data(), observable_.size() * sizeof(std::uint32_t));
+  w.pod(static_cast<std::uint64_t>(observable_.size()));
+  w.raw(observable_.data(), observable_.size() * sizeof(std::uint32_t));
   w.pod(timings_);
   w.pod(static_cast<std::uint64_t>(notes_.size()));
   for (const std::string& n : notes_) w.str(n);
@@ -155,11 +159,21 @@ bool World::write(std::ostream& out) const {
     w.str(what);
     w.vec3(p);
   }
+  w.pod(hash());                     // a file with a flipped bit is not taken
   out.write(kMagic, sizeof kMagic);  // the end: a file cut short is not taken
   return static_cast<bool>(out);
 }
 
 std::unique_ptr<World> World::read(std::istream& in, std::string* error) {
+  try {
+    return read_checked(in, error);
+  } catch (const std::bad_alloc&) {  // sizes this build would not have written
+    *error = "the world is damaged (a size too large)";
+    return nullptr;
+  }
+}
+
+std::unique_ptr<World> World::read_checked(std::istream& in, std::string* error) {
   char magic[sizeof kMagic];
   In r(in);
   r.raw(magic, sizeof magic);
@@ -167,6 +181,10 @@ std::unique_ptr<World> World::read(std::istream& in, std::string* error) {
     *error = "not a world written by this build of tape";
     return nullptr;
   }
+  auto damaged = [error] {
+    *error = "the world is damaged or cut short";
+    return nullptr;
+  };
   std::unique_ptr<World> w(new World());
   w->name_ = r.str();
   w->seed_ = r.pod<std::uint64_t>();
@@ -175,13 +193,14 @@ std::unique_ptr<World> World::read(std::istream& in, std::string* error) {
   w->grid_.nx = r.pod<int>();
   w->grid_.ny = r.pod<int>();
   w->grid_.nz = r.pod<int>();
-  const bool dims_ok = w->grid_.nx > 0 && w->grid_.ny > 0 && w->grid_.nz > 0 &&
-                       w->grid_.voxel_count() <= std::size_t{1} << 32;
-  const std::size_t n = r.count(dims_ok ? w->grid_.voxel_count() : 0);
-  if (!r.ok() || n != w->grid_.voxel_count()) {
-    *error = "the world's grid is damaged";
-    return nullptr;
-  }
+  // Each edge and the whole as a world's build allows (WorldOptions::max_voxels), so that the
+  // product cannot wrap and every index fits the grid's 32 bits.
+  const int kMaxEdge = 1 << 16;
+  const planner::GridGeometry& g = w->grid_;
+  if (!r.ok() || g.nx <= 0 || g.ny <= 0 || g.nz <= 0 || g.nx > kMaxEdge || g.ny > kMaxEdge || g.nz > kMaxEdge)
+    return damaged();
+  const std::size_t n = g.voxel_count();
+  if (n > WorldOptions{}.max_voxels || r.count(n) != n) return damaged();
   w->cells_.assign(n, 0);
   r.raw(w->cells_.data(), n);
   w->home_ = r.vec3();
@@ -200,14 +219,13 @@ std::unique_ptr<World> World::read(std::istream& in, std::string* error) {
   w->l_max_.cells = static_cast<std::size_t>(r.pod<std::uint64_t>());
   w->l_max_.candidates = r.pod<int>();
   w->l_max_.farthest = r.vec3();
-  w->l_max_.path.resize(r.count(n));
+  w->l_max_.path.resize(r.count(std::size_t{1} << 20));  // a shortcut path: far fewer points
   for (Vec3& p : w->l_max_.path) p = r.vec3();
   w->free_voxels_ = static_cast<std::size_t>(r.pod<std::uint64_t>());
   w->xi_voxels_ = static_cast<std::size_t>(r.pod<std::uint64_t>());
   w->residual_voxels_ = static_cast<std::size_t>(r.pod<std::uint64_t>());
-  const std::size_t ob = r.count(n * sizeof(std::uint32_t));
-  w->observable_.resize(ob / sizeof(std::uint32_t));
-  r.raw(w->observable_.data(), ob);
+  w->observable_.resize(r.count(n));
+  r.raw(w->observable_.data(), w->observable_.size() * sizeof(std::uint32_t));
   w->timings_ = r.pod<WorldTimings>();
   w->notes_.resize(r.count(1 << 16));
   for (std::string& s : w->notes_) s = r.str();
@@ -216,11 +234,14 @@ std::unique_ptr<World> World::read(std::istream& in, std::string* error) {
     what = r.str();
     p = r.vec3();
   }
+  const auto hash = r.pod<std::uint64_t>();
   r.raw(magic, sizeof magic);
-  if (!r.ok() || ob % sizeof(std::uint32_t) != 0 || std::memcmp(magic, kMagic, sizeof kMagic) != 0) {
-    *error = "the world is damaged or cut short";
-    return nullptr;
-  }
+  if (!r.ok() || std::memcmp(magic, kMagic, sizeof kMagic) != 0) return damaged();
+  // Indices into the grid, ascending (as compute_observable leaves them), and the solid bits as
+  // they were written.
+  for (std::size_t k = 0; k < w->observable_.size(); ++k)
+    if (w->observable_[k] >= n || (k > 0 && w->observable_[k] <= w->observable_[k - 1])) return damaged();
+  if (hash != w->hash()) return damaged();
   w->make_views();
   return w;
 }
