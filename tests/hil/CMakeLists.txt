@@ -149,6 +149,13 @@ else()
 endif()
 set_tests_properties(sim_fc_equivalence PROPERTIES LABELS "unit" TIMEOUT 300
                      ENVIRONMENT "EMULATOR=${emu_words};RSS_CHECK=${rss_check}")
+# The same for the first minute of stope-large seed 1, where the frontier has more clusters than
+# the TSP holds: the capacity counters cross the link with something in them (host release only).
+add_test(NAME sim_fc_equivalence_capacity
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sim_fc_check.sh $<TARGET_FILE:tape> $<TARGET_FILE:tape-fc>
+                 ${CMAKE_CURRENT_BINARY_DIR}/sim_fc_capacity ${CMAKE_COMMAND} stope-large 1 60)
+set_tests_properties(sim_fc_equivalence_capacity PROPERTIES LABELS "slow" TIMEOUT 300
+                     ENVIRONMENT "EMULATOR=${emu_words};RSS_CHECK=${rss_check}")
 # Its command line and configuration errors: one line naming the file and field, non-zero exit.
 set(fc_cmd "$<TARGET_FILE:tape-fc>")
 if(CMAKE_CROSSCOMPILING_EMULATOR)

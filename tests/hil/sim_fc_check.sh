@@ -2,16 +2,21 @@
 # The same mission twice, the planner in process and in tape-fc over the lock-step vehicle link:
 # the summaries must agree field by field. Also: tape-fc stops cleanly on SIGTERM, writes its
 # histograms, and its resident memory does not grow over the mission.
-#   sim_fc_check.sh TAPE TAPE_FC WORKDIR CMAKE [WORLD SEED]
+#   sim_fc_check.sh TAPE TAPE_FC WORKDIR CMAKE [WORLD SEED [MAX_TIME]]
+# With MAX_TIME (simulated seconds) the missions stop there, unfinished, and the in-process one
+# must have reached a frontier capacity (stope-large does within a minute), so that the capacity
+# counters are compared with something in them.
 # EMULATOR (environment, optional): the command that runs the binaries (qemu in cross builds);
 # RSS_CHECK=0: report the resident memory without checking it.
 set -eu
 tape=$1 fc=$2 work=$3 cmake=$4
 world=${5:-room-small}
 seed=${6:-3}
+max_time=${7:-}
 emu=${EMULATOR:-}
 # Not the defaults: the reserve and the sorties must reach tape-fc through its configuration.
 mission="--tether-reserve 0.02 --sorties 2"
+[ -z "$max_time" ] || mission="$mission --max-time $max_time"
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$work"
 rm -f "$work"/*.json "$work"/*.log
@@ -40,7 +45,9 @@ wait "$pid" || rc=$?
 pid=
 [ "$rc" -eq 0 ] || fail "tape-fc exited with $rc after SIGTERM"
 grep -q "tether_reserve = 0.02" "$work/fc.toml" && grep -q "sorties = 2" "$work/fc.toml" || fail "fc.toml lacks the mission's reserve or sorties"
-grep -q "stopped: mission done (explored)" "$work/fc.log" || fail "tape-fc did not log a completed mission at exit"
+if [ -z "$max_time" ]; then
+  grep -q "stopped: mission done (explored)" "$work/fc.log" || fail "tape-fc did not log a completed mission at exit"
+fi
 [ -s "$work/fc-histograms.json" ] || fail "no histogram file"
 grep -q '"name":"local","thread":"planner"' "$work/fc-histograms.json" || fail "no local-cycle histogram"
 
@@ -49,6 +56,9 @@ $emu "$tape" sim --world "$world" --seed "$seed" $mission --no-progress --json "
 "$cmake" -DA="$work/inproc.json" -DB="$work/fc.json" \
   "-DKEYS=completed;returned_home;timed_out;end_state;return_reason;distance_m;max_tether_m;final_tether_m;model_max_tether_m;model_final_tether_m;explored_fraction;mission_time_s;contact_points_max;options_chosen;replans;plan_failures;retrace_fallbacks;goals_set_aside;goals_not_cleared;goals_beyond_tether;goals_unreachable;way_home_overflows;tight_retraces;sorties;predictions;frontier_capacity;scans;heap_allocations_after_init" \
   -P "$here/json_fields_equal.cmake" || fail "the missions differ"
+if [ -n "$max_time" ]; then
+  grep -Eq '"capped_cycles": *[1-9]' "$work/inproc.json" || fail "no frontier capacity reached in $max_time s (frontier_capacity.capped_cycles 0)"
+fi
 
 # Resident memory: the start line and the stop line (kB); a few pages of slack for the kernel's own.
 rss0=$(sed -n 's/.*started: .*VmRSS \([0-9]*\) kB.*/\1/p' "$work/fc.log")
