@@ -352,13 +352,13 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
     group_of[i] = it->second;
     ++group_left[it->second];
   }
-  const std::vector<std::size_t> group_size = group_left;
-  auto cache_dir = [&](std::size_t i) {  // none for a world flown once: nothing to save
-    if (o.world_cache.empty() || group_size[group_of[i]] < 2) return std::string();
-    return o.world_cache + "/" + std::to_string(group_of[i]);
-  };
+  std::vector<std::string> group_dir(group_left.size());  // none for a world flown once: nothing to save
+  if (!o.world_cache.empty())
+    for (std::size_t g = 0; g < group_dir.size(); ++g)
+      if (group_left[g] >= 2) group_dir[g] = o.world_cache + "/" + std::to_string(g);
+  auto cache_dir = [&](std::size_t i) -> const std::string& { return group_dir[group_of[i]]; };
   auto mission_done = [&](std::size_t i) {
-    if (--group_left[group_of[i]] == 0 && !o.world_cache.empty()) {
+    if (--group_left[group_of[i]] == 0 && !cache_dir(i).empty()) {
       std::error_code ec;
       std::filesystem::remove_all(cache_dir(i), ec);
     }
@@ -377,8 +377,7 @@ bool run_missions(const std::vector<StudyMission>& missions, const RunnerOptions
       const std::size_t i = order.next(running_for);
       const auto [po, pe] = paths(i);
       pid_t pid = 0;
-      const std::string cache = cache_dir(i);
-      const std::string e = spawn_worker(o.exe, worker_arguments(missions[i], &cache), po, pe, &pid);
+      const std::string e = spawn_worker(o.exe, worker_arguments(missions[i], &cache_dir(i)), po, pe, &pid);
       if (!e.empty()) {
         (*out)[i].error = e;
         ++done;
