@@ -350,8 +350,8 @@ void Roadmap::update_targets(const CollisionSpace& xi, const Vec3& drone,
         visibility(static_cast<std::size_t>(best), o) = 0;
         visibility(o, static_cast<std::size_t>(best)) = 0;
       }
-      std::fill(rows_ + static_cast<std::size_t>(best) * limits_.max_nodes,
-                rows_ + static_cast<std::size_t>(best + 1) * limits_.max_nodes, kUnreachable);
+      // Its row is not cleared: with row_version 0 nothing reads it (row_of), and dijkstra()
+      // writes every entry below n_nodes_ before it is read (those above were never written).
     }
     Slot& sl = slots_[best];
     sl.seen = true;
