@@ -216,7 +216,6 @@ TEST_F(StudyDir, MergeChecksTheShardsAgainstThePlan) {
   EXPECT_FALSE(fs::exists(path("bad")));
 }
 
-// Label slow: about 10 missions of a few seconds of CPU each.
 // The runner hands a world and seed flown more than once a cache folder, and removes it after
 // the last of them; a world flown once gets none.
 TEST_F(StudyDir, TheWorldCacheIsGivenThenRemoved) {
@@ -243,6 +242,7 @@ TEST_F(StudyDir, TheWorldCacheIsGivenThenRemoved) {
   EXPECT_FALSE(fs::exists(ro.world_cache)) << "a world flown once is not written";
 }
 
+// Label slow: about 10 missions of a few seconds of CPU each.
 TEST_F(StudyDir, StudyTinyShardsMergeAndFigures) {
   const std::string base = "study --planners tape,tsp --worlds stope-narrow --seeds 2 --max-time 8 --no-progress";
   const Result whole = tape(base + " --out " + path("whole"));

@@ -8,6 +8,17 @@
 
 namespace tape::test {
 
+// Sets every voxel of `map` whose centre is inside [lo, hi].
+inline void fill(planner::PlannerMap& map, const planner::Vec3& lo, const planner::Vec3& hi, planner::Occupancy s) {
+  const auto& g = map.grid();
+  for (int z = 0; z < g.nz; ++z)
+    for (int y = 0; y < g.ny; ++y)
+      for (int x = 0; x < g.nx; ++x) {
+        const planner::Vec3 c = g.center(x, y, z);
+        if ((c.array() >= lo.array()).all() && (c.array() <= hi.array()).all()) map.set(x, y, z, s);
+      }
+}
+
 struct MapFixture {
   rt::MemoryPlan plan;
   rt::MemoryBlock block;
@@ -21,15 +32,7 @@ struct MapFixture {
     EXPECT_TRUE(ok && c.complete()) << c.error();
   }
   // Sets every voxel whose centre is inside [lo, hi].
-  void fill(const planner::Vec3& lo, const planner::Vec3& hi, planner::Occupancy s) {
-    const auto& g = map.grid();
-    for (int z = 0; z < g.nz; ++z)
-      for (int y = 0; y < g.ny; ++y)
-        for (int x = 0; x < g.nx; ++x) {
-          const planner::Vec3 c = g.center(x, y, z);
-          if ((c.array() >= lo.array()).all() && (c.array() <= hi.array()).all()) map.set(x, y, z, s);
-        }
-  }
+  void fill(const planner::Vec3& lo, const planner::Vec3& hi, planner::Occupancy s) { test::fill(map, lo, hi, s); }
 };
 
 inline planner::MapLimits box_limits(double sx, double sy, double sz, double res, double radius) {

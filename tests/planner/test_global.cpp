@@ -28,12 +28,14 @@ struct Global {
 
 // A 30 × 20 × 6 m volume; the west part is known free (a room open to the unknown east), with
 // rock walls to the north and south and the floor and ceiling known.
+MapLimits room_limits() { return tape::test::box_limits(30, 20, 6, 0.25, 0.5); }
+void make_room(PlannerMap& m) {
+  tape::test::fill(m, Vec3(0, 0, 0), Vec3(30, 20, 0.6), Occupancy::kOccupied);
+  tape::test::fill(m, Vec3(0, 0, 5.4), Vec3(30, 20, 6), Occupancy::kOccupied);
+  tape::test::fill(m, Vec3(0.6, 0.6, 0.6), Vec3(16, 19.4, 5.4), Occupancy::kFree);
+}
 struct Room : MapFixture {
-  Room() : MapFixture(tape::test::box_limits(30, 20, 6, 0.25, 0.5)) {
-    fill(Vec3(0, 0, 0), Vec3(30, 20, 0.6), Occupancy::kOccupied);
-    fill(Vec3(0, 0, 5.4), Vec3(30, 20, 6), Occupancy::kOccupied);
-    fill(Vec3(0.6, 0.6, 0.6), Vec3(16, 19.4, 5.4), Occupancy::kFree);
-  }
+  Room() : MapFixture(room_limits()) { make_room(map); }
 };
 
 void fly(GlobalPlanner& gp, const PlannerMap& m, const Vec3& a, const Vec3& b) {
@@ -104,7 +106,7 @@ TEST(GlobalPlanner, ClustersBeyondTheCapacityAreCounted) {
 // The mission's count of it: the solving cycles that reached the capacity, and the most left out.
 TEST(GlobalPlanner, TheExplorerCountsTheCyclesThatReachedTheCapacity) {
   ExplorerLimits l;
-  l.map = tape::test::box_limits(30, 20, 6, 0.25, 0.5);
+  l.map = room_limits();
   l.global.frontier.max_clusters = 3;
   rt::MemoryPlan plan;
   Explorer::plan(plan, l);
@@ -114,20 +116,7 @@ TEST(GlobalPlanner, TheExplorerCountsTheCyclesThatReachedTheCapacity) {
   ASSERT_TRUE(e->init(c, l) && c.complete()) << c.error();
   const Vec3 home(2, 10, 3);
   e->start(home, ExplorerConfig{});
-  // The Room's map (above), set in the explorer's own.
-  PlannerMap& m = e->map();
-  const auto& g = m.grid();
-  auto fill = [&](const Vec3& lo, const Vec3& hi, Occupancy st) {
-    for (int z = 0; z < g.nz; ++z)
-      for (int y = 0; y < g.ny; ++y)
-        for (int x = 0; x < g.nx; ++x) {
-          const Vec3 p = g.center(x, y, z);
-          if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) m.set(x, y, z, st);
-        }
-  };
-  fill(Vec3(0, 0, 0), Vec3(30, 20, 0.6), Occupancy::kOccupied);
-  fill(Vec3(0, 0, 5.4), Vec3(30, 20, 6), Occupancy::kOccupied);
-  fill(Vec3(0.6, 0.6, 0.6), Vec3(16, 19.4, 5.4), Occupancy::kFree);
+  make_room(e->map());  // the Room's map (above), in the explorer's own
   PlannerInput in;
   in.position = home;
   const GlobalOutput& g1 = e->global_cycle(in);
