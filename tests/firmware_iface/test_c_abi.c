@@ -1,6 +1,7 @@
 /* The C ABI from C (compiled as C11): every refusal, then a small exploration of a synthetic
  * 11 x 5 x 3 m room with a pillar, revealed around the drone as it flies the setpoints, until the
- * planner brings it home. No heap allocation from init to the end (the counting hooks say so).
+ * planner brings it home (no heap allocation from init to the end: the counting hooks say so);
+ * then two more in the same memory, without and with a tether reserve.
  * Exit status 0 when every check holds; each failed check prints one line. */
 #include <math.h>
 #include <stdint.h>
