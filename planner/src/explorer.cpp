@@ -61,7 +61,7 @@ void Explorer::plan(rt::MemoryPlan& plan, const ExplorerLimits& l) {
   TetherModel::plan(plan, l.tether);
   plan.add<Vec3>("explorer.way_home", l.global.roadmap.max_nodes + kMaxVias);
   plan.add<VoxelChange>("explorer.batch", l.max_changes_per_cycle);
-  plan.add<Vec3>("explorer.path", l.local.max_path_points);
+  plan.add<Vec3>("explorer.path", l.local.max_path_points + 1);  // + the drone in the margin (adopt)
 }
 
 bool Explorer::init(rt::Carver& c, const ExplorerLimits& l) {
@@ -71,11 +71,11 @@ bool Explorer::init(rt::Carver& c, const ExplorerLimits& l) {
     return false;
   auto* wh = c.take<Vec3>("explorer.way_home", l.global.roadmap.max_nodes + kMaxVias);
   auto* b = c.take<VoxelChange>("explorer.batch", l.max_changes_per_cycle);
-  auto* p = c.take<Vec3>("explorer.path", l.local.max_path_points);
+  auto* p = c.take<Vec3>("explorer.path", l.local.max_path_points + 1);
   if (!c.ok()) return false;
   way_home_.init(wh, l.global.roadmap.max_nodes + kMaxVias);
   batch_.init(b, l.max_changes_per_cycle);
-  path_.init(p, l.local.max_path_points);
+  path_.init(p, l.local.max_path_points + 1);
   return true;
 }
 
@@ -242,12 +242,18 @@ bool Explorer::path_ahead_free(const Vec3& pos) const {
   return true;
 }
 
-void Explorer::adopt(std::span<const Vec3> p, std::span<const std::uint32_t> tight) {
-  path_.assign(p);
+void Explorer::adopt(std::span<const Vec3> p, std::span<const std::uint32_t> tight, const Vec3* lead) {
+  path_.clear();
   tight_.clear();
-  for (std::uint32_t k : tight) tight_.push_back(k);  // fits: the same capacity
-  if (!tight_.empty()) ++diag_.tight_retraces;
-  path_next_ = path_.size() > 1 ? 1 : 0;  // p[0] is the drone's own position
+  const std::uint32_t shift = lead ? 1 : 0;
+  if (lead) {
+    path_.push_back(*lead);
+    tight_.push_back(0);
+  }
+  for (const Vec3& q : p) path_.push_back(q);  // fits: one slot more than a local path
+  for (std::uint32_t k : tight) tight_.push_back(k + shift);  // fits: one more than the local planner's
+  if (!tight.empty()) ++diag_.tight_retraces;
+  path_next_ = path_.size() > 1 ? 1 : 0;  // path_[0] is the drone's own position
 }
 
 void Explorer::retrace_home(const Vec3& pos) {
@@ -351,7 +357,16 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
     const bool may_keep = !need_plan_ && !blocked && !finished && config_.keep_margin > 0.0 && path_next_ >= 1 &&
                           path_next_ < path_.size();
     const Vec3 target = rth ? home_ : goal_;
-    const LocalPlan& lp = local_.plan(map_, tether_, pos, target, rth, config_.seed ^ (diag_.local_cycles << 20),
+    // The drone in Ξ^E's margin (the map found the rock nearer than when the path was planned):
+    // every RRT-Rope query from it fails ("start blocked"), and on the way home the fallback
+    // retrace is blocked from there too: hall-cluttered seed 5 with L_MAX 78 m hovered 0.3 m
+    // inside the margin at the tunnel's mouth for 3000 s, replanning each cycle. The plan
+    // starts from the nearest Ξ^E point in sight instead, and the chord to it is flown tight.
+    Vec3 from = pos;
+    const bool margin = !map_.xi().point_free(pos) &&
+                        map_.nearest_xi(pos, local_.config().snap_radius, true, &from);
+    if (margin) ++diag_.margin_starts;
+    const LocalPlan& lp = local_.plan(map_, tether_, from, target, rth, config_.seed ^ (diag_.local_cycles << 20),
                                       rth ? way_home() : global_.roadmap().nodes());
     ++diag_.replans;
     diag_.predictions += lp.predictions;
@@ -373,7 +388,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
     if (keep) {
       ++diag_.plans_kept;
     } else if (lp.ok) {
-      adopt(local_.path(), local_.tight_chords());
+      adopt(local_.path(), local_.tight_chords(), margin ? &pos : nullptr);
       on_retrace_ = rth && lp.chosen == PathOption::kHGt;
       out_.chosen = lp.chosen;
       ++diag_.option_chosen[static_cast<int>(lp.chosen)];

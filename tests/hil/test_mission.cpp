@@ -238,6 +238,21 @@ TEST(Mission, AnotherSortieReachesWhatTheWoundTetherCouldNot) {
   EXPECT_LE(r3.final_tether_m, 0.5);
 }
 
+// A drone in Ξ^E's margin is planned from the nearest Ξ^E point (planner::Explorer): with
+// L_MAX 78 m hall seed 5 reaches the tunnel's mouth on its way home 0.3 m inside the margin,
+// where every query from the drone failed, and hovered there until the 3600 s limit with 9.4 m
+// out (3597 m flown).
+TEST(Mission, ADroneInTheMarginComesHome) {
+  MissionConfig c = hall(5);
+  c.l_max = 78.0;
+  const hil::MissionResult r = fly(c);
+  EXPECT_GE(r.diagnostics.margin_starts, 1u) << "the premise: a plan from the margin";
+  EXPECT_TRUE(r.completed) << r.end_state;
+  EXPECT_FALSE(r.timed_out);
+  EXPECT_LE(r.final_tether_m, 0.5);
+  EXPECT_EQ(r.diagnostics.retrace_fallbacks, 0u);
+}
+
 // On the way home the retrace once taken is flown home (planner::ExplorerConfig::commit_retrace).
 // Hall seed 5 with a 2 % reserve came home with 75 m of tether round the racks without it: the
 // retrace, predicted to bring the tether home, was left for an option predicted to do so on a

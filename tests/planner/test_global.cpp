@@ -133,6 +133,51 @@ TEST(GlobalPlanner, TheExplorerCountsTheCyclesThatReachedTheCapacity) {
   EXPECT_EQ(e->diagnostics().frontier_capped_cycles, 0u) << "a new mission counts afresh";
 }
 
+// The drone in Ξ^E's margin (the map found the rock nearer than the robot radius; here 0.3 m
+// over the floor's rock, 0.2 m below Ξ^E): every RRT-Rope query from it is refused ("start
+// blocked"), so the way home failed on every cycle and its fallback was blocked from there too
+// (hall-cluttered seed 5 with L_MAX 78 m hovered at the tunnel's mouth for 3000 s). The plan
+// starts from the nearest Ξ^E point in sight instead, flown to by a tight chord.
+TEST(Explorer, ADroneInTheMarginIsPlannedFromTheNearestFreePoint) {
+  ExplorerLimits l;
+  l.map = room_limits();
+  rt::MemoryPlan plan;
+  Explorer::plan(plan, l);
+  rt::MemoryBlock block = rt::MemoryBlock::allocate(plan.total_bytes());
+  rt::Carver c(plan, block);
+  auto e = std::make_unique<Explorer>();
+  ASSERT_TRUE(e->init(c, l) && c.complete()) << c.error();
+  const Vec3 home(2, 10, 3);
+  e->start(home, ExplorerConfig{});
+  make_room(e->map());
+  PlannerInput in;
+  in.position = Vec3(8, 10, 0.9);
+  ASSERT_FALSE(e->map().xi().point_free(in.position)) << "the premise: in the margin";
+  ASSERT_TRUE(e->map().obstacles().point_free(in.position));
+  in.device = DeviceRequest::kReturnHome;
+  const PlannerOutput& o = e->local_cycle(in);
+  ASSERT_EQ(o.state, MissionState::kReturnHome);
+  EXPECT_EQ(e->diagnostics().plan_failures, 0u);
+  EXPECT_EQ(e->diagnostics().margin_starts, 1u);
+  ASSERT_GE(o.setpoints.size(), 3u);
+  EXPECT_TRUE(e->map().xi().point_free(o.setpoints[1])) << "first to Ξ^E";
+  EXPECT_LE((o.setpoints[1] - in.position).norm(), 0.5);
+  EXPECT_EQ(e->diagnostics().tight_retraces, 0u) << "the margin's chord is not a retrace's";
+  // Flown at 0.1 m a cycle towards the next setpoint: home, with no plan failing on the way.
+  for (int k = 0; k < 2000 && e->output().state == MissionState::kReturnHome; ++k) {
+    const auto& sp = e->output().setpoints;
+    if (sp.size() >= 2) {
+      const Vec3 d = sp[1] - in.position;
+      in.position += d.norm() <= 0.1 ? d : Vec3(d * (0.1 / d.norm()));
+    }
+    in.now += 66'666'667;
+    e->local_cycle(in);
+  }
+  EXPECT_EQ(e->output().state, MissionState::kDone);
+  EXPECT_EQ(e->diagnostics().plan_failures, 0u);
+  EXPECT_EQ(e->diagnostics().retrace_fallbacks, 0u);
+}
+
 TEST(GlobalPlanner, NothingLeftMeansReturnHome) {
   MapFixture f(tape::test::box_limits(12, 12, 6, 0.25, 0.5));
   f.fill(Vec3(0, 0, 0), Vec3(12, 12, 6), Occupancy::kOccupied);

@@ -250,6 +250,7 @@ class FcEndpoint final : public PlannerEndpoint {
     diag_.setpoints_truncated = d.setpoints_truncated;
     diag_.goals_unreachable = d.goals_unreachable;
     diag_.tight_retraces = d.tight_retraces;
+    diag_.margin_starts = d.margin_starts;
     diag_.frontier_capped_cycles = d.frontier_capped_cycles;
     diag_.clusters_dropped_max = d.clusters_dropped_max;
     diag_.frontier_overflow_max = d.frontier_overflow_max;

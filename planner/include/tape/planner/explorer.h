@@ -10,7 +10,10 @@
 // updates the tether model and the breadcrumbs and hands out the rest of the current path. When
 // no path can be found: while exploring, the goal is set aside (the global cycle picks another
 // next time); while returning home, the drone retraces its breadcrumbs — the way it came, which
-// the tether followed too.
+// the tether followed too. A drone outside Ξ^E (in the robot-radius margin: the map found rock
+// nearer than when its path was planned) is planned from the nearest Ξ^E point within
+// LocalConfig::snap_radius in sight of it, and flies there first by a tight chord (checked in
+// the obstacle view; counted in margin_starts): from the drone itself every RRT-Rope query fails.
 //
 // Inputs and outputs are plain structs: pose, time and map changes in; setpoints, the chosen
 // option and diagnostics out. The two cycles share the map and are not to be called concurrently
@@ -140,6 +143,9 @@ struct ExplorerDiagnostics {
   // Retraces adopted with tight chords (LocalPlanner: free only in the obstacle view; the drone
   // flies them closer to rock than the robot radius)
   std::uint64_t tight_retraces = 0;
+  // Plans made with the drone outside Ξ^E (in the robot-radius margin: the map found rock nearer
+  // than when its path was planned): planned from the nearest Ξ^E point, reached by a tight chord.
+  std::uint64_t margin_starts = 0;
   std::uint64_t sorties = 1;             // flights out from home (ExplorerConfig::max_sorties)
   std::uint64_t option_chosen[kPathOptions] = {};
   // The local planner's tether predictions (LocalPlan): run, reused from an identical option, and
@@ -202,7 +208,9 @@ class Explorer {
 
  private:
   bool path_ahead_free(const Vec3& pos) const;
-  void adopt(std::span<const Vec3> p, std::span<const std::uint32_t> tight = {});
+  // Flies p (p[0]: where the plan started) with its tight chords; with `lead`, the drone's
+  // position in the margin, flown first to p[0] by one more tight chord.
+  void adopt(std::span<const Vec3> p, std::span<const std::uint32_t> tight = {}, const Vec3* lead = nullptr);
   void retrace_home(const Vec3& pos);
   void emit_setpoints(const Vec3& pos);
   void follow_way_home(const Vec3& prev, const Vec3& pos);
@@ -235,7 +243,7 @@ class Explorer {
   std::size_t path_next_ = 0;
   // path_'s tight chords (LocalPlanner::tight_chords()): k where path_[k] → path_[k + 1] is checked
   // in the obstacle view, not Ξ^E, while it is flown.
-  rt::FixedVector<std::uint32_t, LocalPlanner::kMaxTightChords> tight_;
+  rt::FixedVector<std::uint32_t, LocalPlanner::kMaxTightChords + 1> tight_;  // + the margin's chord
   Vec3 home_ = Vec3::Zero();
   MissionState state_ = MissionState::kExplore;
   MissionState before_hold_ = MissionState::kExplore;
