@@ -37,6 +37,24 @@ void make_room(PlannerMap& m) {
 struct Room : MapFixture {
   Room() : MapFixture(room_limits()) { make_room(map); }
 };
+// A whole Explorer on the Room's map (in its own), a mission started from home at the west end.
+struct RoomExplorer {
+  rt::MemoryPlan plan;
+  rt::MemoryBlock block;
+  std::unique_ptr<Explorer> e = std::make_unique<Explorer>();
+  const Vec3 home{2, 10, 3};
+  bool ok = false;
+  explicit RoomExplorer(const ExplorerLimits& l) {
+    Explorer::plan(plan, l);
+    block = rt::MemoryBlock::allocate(plan.total_bytes());
+    rt::Carver c(plan, block);
+    ok = e->init(c, l) && c.complete();
+    EXPECT_TRUE(ok) << c.error();
+    if (!ok) return;
+    e->start(home, ExplorerConfig{});
+    make_room(e->map());
+  }
+};
 
 void fly(GlobalPlanner& gp, const PlannerMap& m, const Vec3& a, const Vec3& b) {
   for (int k = 1; k <= 40; ++k) gp.observe_drone(m, a + (b - a) * (k / 40.0));
@@ -108,15 +126,10 @@ TEST(GlobalPlanner, TheExplorerCountsTheCyclesThatReachedTheCapacity) {
   ExplorerLimits l;
   l.map = room_limits();
   l.global.frontier.max_clusters = 3;
-  rt::MemoryPlan plan;
-  Explorer::plan(plan, l);
-  rt::MemoryBlock block = rt::MemoryBlock::allocate(plan.total_bytes());
-  rt::Carver c(plan, block);
-  auto e = std::make_unique<Explorer>();
-  ASSERT_TRUE(e->init(c, l) && c.complete()) << c.error();
-  const Vec3 home(2, 10, 3);
-  e->start(home, ExplorerConfig{});
-  make_room(e->map());  // the Room's map (above), in the explorer's own
+  RoomExplorer r(l);
+  ASSERT_TRUE(r.ok);
+  Explorer* e = r.e.get();
+  const Vec3 home = r.home;
   PlannerInput in;
   in.position = home;
   const GlobalOutput& g1 = e->global_cycle(in);
@@ -141,15 +154,9 @@ TEST(GlobalPlanner, TheExplorerCountsTheCyclesThatReachedTheCapacity) {
 TEST(Explorer, ADroneInTheMarginIsPlannedFromTheNearestFreePoint) {
   ExplorerLimits l;
   l.map = room_limits();
-  rt::MemoryPlan plan;
-  Explorer::plan(plan, l);
-  rt::MemoryBlock block = rt::MemoryBlock::allocate(plan.total_bytes());
-  rt::Carver c(plan, block);
-  auto e = std::make_unique<Explorer>();
-  ASSERT_TRUE(e->init(c, l) && c.complete()) << c.error();
-  const Vec3 home(2, 10, 3);
-  e->start(home, ExplorerConfig{});
-  make_room(e->map());
+  RoomExplorer r(l);
+  ASSERT_TRUE(r.ok);
+  Explorer* e = r.e.get();
   PlannerInput in;
   in.position = Vec3(8, 10, 0.9);
   ASSERT_FALSE(e->map().xi().point_free(in.position)) << "the premise: in the margin";
