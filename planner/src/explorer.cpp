@@ -311,7 +311,13 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
 
   // Progress along the path: skip the points already reached.
   while (path_next_ < path_.size() && (path_[path_next_] - pos).norm() < 0.05) ++path_next_;
-  if (state_ == MissionState::kReturnHome && (pos - home_).norm() <= config_.home_radius) {
+  // Passing home with the tether still wound round something, on a way home that goes on (the
+  // retrace, out to unwind what the flight wound and back), is not the end: hall-cluttered seed 1
+  // at 2 m/s turned for home 2.7 m past it, on its way to a goal behind home, and was done there
+  // with 44 m out. The path's end at home is (and a path to home ends there).
+  const bool unwinding = local_.config().options && tether_.length() > local_.config().rth_recover_length &&
+                         path_next_ < path_.size();
+  if (state_ == MissionState::kReturnHome && (pos - home_).norm() <= config_.home_radius && !unwinding) {
     state_ = MissionState::kDone;
     path_.clear();
     path_next_ = 0;

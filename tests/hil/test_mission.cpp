@@ -253,6 +253,20 @@ TEST(Mission, ADroneInTheMarginComesHome) {
   EXPECT_EQ(r.diagnostics.retrace_fallbacks, 0u);
 }
 
+// Home is reached at the way home's end, not in passing while the tether is still wound
+// (planner::Explorer): at 2 m/s hall seed 1 flew out of the hall past home towards a goal behind
+// it with 46.7 m of tether round the racks, turned for home there, and was done 2.7 m later with
+// 44.3 m out. The retrace now takes it back round the racks first.
+TEST(Mission, PassingHomeWoundIsNotTheEnd) {
+  MissionConfig c = hall(1);
+  c.speed = 2.0;
+  const hil::MissionResult r = fly(c);
+  EXPECT_TRUE(r.completed) << r.end_state << " " << r.return_reason;
+  EXPECT_LE(r.final_tether_m, 0.5);
+  EXPECT_LE(r.model_final_tether_m, 0.5);
+  EXPECT_LE(r.max_tether_m, r.l_max_m);
+}
+
 // On the way home the retrace once taken is flown home (planner::ExplorerConfig::commit_retrace).
 // Hall seed 5 with a 2 % reserve came home with 75 m of tether round the racks without it: the
 // retrace, predicted to bring the tether home, was left for an option predicted to do so on a

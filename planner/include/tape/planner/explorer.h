@@ -2,7 +2,7 @@
 // (15 Hz) wired together around one planner map, with the mission's state machine:
 //
 //   kExplore ──(no frontier left / none the tether can reach / device or operator asks)──▶ kReturnHome
-//   kReturnHome ──(at home)──▶ kDone
+//   kReturnHome ──(at home, with the tether in or at the way home's end)──▶ kDone
 //   any ──(device: hold)──▶ kHold ──(device clears)──▶ back;  (device: return home)──▶ kReturnHome
 //
 // Replanning follows the paper: the local planner runs on every map update, on a new goal, when
