@@ -116,6 +116,7 @@ int run(SimOptions& o) {
       return 2;
     }
   }
+  for (const std::string& n : mission->world().notes()) std::fprintf(stderr, "tape: note: sim: %s: %s\n", c.world.c_str(), n.c_str());
   const bool tty = o.progress && isatty(2);
   const std::string label = c.world + " " + o.planner + " seed " + std::to_string(c.seed);
   SnapshotRecorder snap;

@@ -145,7 +145,10 @@ TEST(WorldFiles, BallastTanks) {
     auto w = make_world(path, with_home(c.home, 0.1), &err);
     ASSERT_TRUE(w) << err;
     EXPECT_TRUE(w->in_xi_at(w->home())) << c.file << ": home should be in a bay's open space";
-    EXPECT_TRUE(w->notes().empty()) << c.file;
+    // No note that home was moved to Ξ; the one note says how little a drone of 0.5 m radius
+    // reaches: its bay, through holes narrower than itself to no other.
+    ASSERT_EQ(w->notes().size(), 1u) << c.file;
+    EXPECT_NE(w->notes()[0].find("reaches only"), std::string::npos) << w->notes()[0];
     EXPECT_GT(w->xi_voxels(), 5'000u) << c.file;
     EXPECT_GT(w->l_max(), 1.5) << c.file;
     EXPECT_TRUE(std::isfinite(w->l_max()));

@@ -263,9 +263,12 @@ void Mission::global_task(void* self, const rt::Tick& t) {
   if (std::getenv("TAPE_DEBUG_GLOBAL")) {
     const planner::GlobalOutput& g = m->last_global_;
     if (!g.idle)
-      std::fprintf(stderr, "g t=%.1f goal=%u (%.1f %.1f %.1f) held=%d margin=%.0f tour=%.1f clusters=%u reachable=%u aside=%u\n",
+      std::fprintf(stderr,
+                   "g t=%.1f goal=%u (%.1f %.1f %.1f) held=%d margin=%.0f tour=%.1f clusters=%u reachable=%u aside=%u "
+                   "abandoned=%u no_viewpoint=%u out_of_tether=%u home=%d\n",
                    rt::to_seconds(t.release), g.goal_id, g.goal.x(), g.goal.y(), g.goal.z(), g.goal_held ? 1 : 0,
-                   g.goal_margin, g.tour_length, g.clusters, g.reachable, g.set_aside);
+                   g.goal_margin, g.tour_length, g.clusters, g.reachable, g.set_aside, g.abandoned, g.no_viewpoint,
+                   g.out_of_tether, g.return_home ? 1 : 0);
   }
   if (m->snapshot_) m->snapshot_->maybe_capture(*m, rt::to_seconds(t.release));
 }

@@ -557,6 +557,20 @@ bool World::erode(std::string* error) {
       c = static_cast<std::uint8_t>(c & ~kXi);
     }
   }
+  // Most of the free space out of the drone's reach: said, since a mission there explores little
+  // and may end at once (geb079.bt at its own 0.08 m: 4 of 480 m³, the scan's gaps between free
+  // voxels count as rock; the built-in worlds keep about three quarters).
+  if (xi_voxels_ * 4 < free_voxels_) {
+    const double v3 = grid_.resolution * grid_.resolution * grid_.resolution;
+    char b[320];
+    std::snprintf(b, sizeof b,
+                  "the drone (robot radius %.2f m) reaches only %.0f of the %.0f m3 of free space from home "
+                  "(Xi, %.1f %%): the rest is narrower than the drone or cut off; a smaller --robot-radius or a "
+                  "coarser --resolution may open it",
+                  robot_radius_, static_cast<double>(xi_voxels_) * v3, static_cast<double>(free_voxels_) * v3,
+                  100.0 * static_cast<double>(xi_voxels_) / static_cast<double>(free_voxels_));
+    notes_.push_back(b);
+  }
   return true;
 }
 
