@@ -559,7 +559,7 @@ bool World::erode(std::string* error) {
   }
   // Most of the free space out of the drone's reach: said, since a mission there explores little
   // and may end at once (geb079.bt at its own 0.08 m: 4 of 480 m³, the scan's gaps between free
-  // voxels count as rock; the built-in worlds keep about three quarters).
+  // voxels count as rock; the built-in worlds keep 75–94 %).
   if (xi_voxels_ * 4 < free_voxels_) {
     const double v3 = grid_.resolution * grid_.resolution * grid_.resolution;
     char b[320];
