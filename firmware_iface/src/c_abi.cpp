@@ -94,6 +94,13 @@ tape::planner::PlannerInput planner_input(const tape_input* in) {
   return p;
 }
 
+// The block for a plan: the Impl, then the plan, rounded up to a multiple of the alignment (C11's
+// aligned_alloc takes no other size, and ASan refuses one).
+std::size_t block_bytes(const tape::rt::MemoryPlan& plan) {
+  const std::size_t n = kImplBytes + plan.total_bytes();
+  return (n + TAPE_MEMORY_ALIGN - 1) / TAPE_MEMORY_ALIGN * TAPE_MEMORY_ALIGN;
+}
+
 }  // namespace
 
 extern "C" {
@@ -103,8 +110,7 @@ size_t tape_planner_memory_size(const tape_limits* limits) noexcept {
   if (!limits_of(limits, &l)) return 0;
   tape::rt::MemoryPlan plan;
   Explorer::plan(plan, l);
-  if (plan.overflowed()) return 0;
-  return kImplBytes + plan.total_bytes();
+  return plan.overflowed() ? 0 : block_bytes(plan);
 }
 
 tape_status tape_planner_init(void* memory, size_t size, const tape_limits* limits, const tape_config* config,
@@ -119,7 +125,7 @@ tape_status tape_planner_init(void* memory, size_t size, const tape_limits* limi
   if (!config_of(config, l, &c, &home)) return TAPE_ERR_CONFIG;
   tape::rt::MemoryPlan plan;
   Explorer::plan(plan, l);
-  if (plan.overflowed() || size < kImplBytes + plan.total_bytes()) return TAPE_ERR_MEMORY_SIZE;
+  if (plan.overflowed() || size < block_bytes(plan)) return TAPE_ERR_MEMORY_SIZE;
   Impl* impl = ::new (memory) Impl();
   impl->limits = l;
   tape::rt::Carver carver(plan, static_cast<unsigned char*>(memory) + kImplBytes, size - kImplBytes);

@@ -129,6 +129,7 @@ int main(void) {
   /* Refusals. */
   const size_t size = tape_planner_memory_size(&limits);
   CHECK(size > 0, "memory size 0 for good limits");
+  CHECK(size % TAPE_MEMORY_ALIGN == 0, "memory size %zu is not a multiple of %d (aligned_alloc)", size, TAPE_MEMORY_ALIGN);
   CHECK(tape_planner_memory_size(NULL) == 0, "NULL limits have a size");
   tape_limits bad = limits;
   bad.resolution = 0;

@@ -147,7 +147,8 @@ typedef struct tape_local_output {
 
 typedef struct tape_planner tape_planner; /* opaque; lives inside the caller's block */
 
-/* Bytes of memory the planner needs for these limits; 0 if they are refused (or NULL). O(1). */
+/* Bytes of memory the planner needs for these limits, a multiple of TAPE_MEMORY_ALIGN (as
+ * aligned_alloc requires); 0 if they are refused (or NULL). O(1). */
 size_t tape_planner_memory_size(const tape_limits* limits) TAPE_NOEXCEPT;
 
 /* Builds the planner in `memory` (`size` bytes, TAPE_MEMORY_ALIGN-aligned) and starts a mission
