@@ -196,7 +196,7 @@ TEST(LinkProtocol, OutputRoundTripAndBounds) {
   o.diag.predictions_pruned = 5;
   o.diag.goals_unreachable = 6;
   o.diag.tight_retraces = 7;
-  o.diag.margin_starts = 8;
+  o.diag.margin_starts = 11;  // a value no other field holds
   o.diag.frontier_capped_cycles = 8;
   o.diag.clusters_dropped_max = 9;
   o.diag.frontier_overflow_max = 10;
@@ -216,7 +216,7 @@ TEST(LinkProtocol, OutputRoundTripAndBounds) {
   EXPECT_EQ(q.diag.predictions_pruned, 5u);
   EXPECT_EQ(q.diag.goals_unreachable, 6u);
   EXPECT_EQ(q.diag.tight_retraces, 7u);
-  EXPECT_EQ(q.diag.margin_starts, 8u);
+  EXPECT_EQ(q.diag.margin_starts, 11u);
   EXPECT_EQ(q.diag.frontier_capped_cycles, 8u);
   EXPECT_EQ(q.diag.clusters_dropped_max, 9u);
   EXPECT_EQ(q.diag.frontier_overflow_max, 10u);
@@ -232,7 +232,7 @@ TEST(LinkProtocol, OutputRoundTripAndBounds) {
   EXPECT_EQ(dropped_at_296, 9u);
   EXPECT_EQ(overflow_at_300, 10u);
   EXPECT_EQ(contacts_at_304, 3u);
-  EXPECT_EQ(margin_at_308, 8u);
+  EXPECT_EQ(margin_at_308, 11u);
   EXPECT_EQ(q.diag.contacts_max, 3u);
   EXPECT_EQ(q.setpoints[255][0], o.setpoints[255][0]);  // bit for bit
   o.changes_consumed = 101;  // more taken than received: impossible
