@@ -543,7 +543,7 @@ void register_can(CLI::App& app, int& rc) {
   rig->add_option("--duration", g->duration, "simulated seconds (default 600)")->check(CLI::Range(0.001, 1e6));
   rig->add_option("--step-us", g->step_us, "lock-step period in microseconds (default 1000)")->check(CLI::Range(10, 100000));
   rig->add_option("--can-faults", g->faults, "e.g. loss=0.3,corrupt=0.01,jitter_us=200,busoff_at=20,busoff_for=2,babble=0");
-  rig->add_option("--seed", g->seed, "overrides the faults' seed");
+  rig->add_option("--seed", g->seed, "overrides the faults' seed")->check(seed_check());
   rig->callback([g, &rc] { rc = run_rig(*g); });
 }
 

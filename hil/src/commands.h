@@ -6,6 +6,10 @@
 
 namespace tape::hil {
 
+// --seed's check: decimal digits only, at most 2^64 − 1. CLI11 itself wraps "-3" to 2^64 − 3 and
+// saturates what overflows, so a typo would fly some other mission without a word.
+const CLI::Validator& seed_check();
+
 void register_selfcheck(CLI::App& app, int& rc);
 void register_tsp(CLI::App& app, int& rc);
 void register_can(CLI::App& app, int& rc);   // can_tool.cpp: `tape can decode|encode`

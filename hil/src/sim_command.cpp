@@ -170,7 +170,7 @@ void register_sim(CLI::App& app, int& rc) {
   s->add_option("--world", m.world, "stope-incline, stope-narrow, stope-large, hall-cluttered, or a .bt/.ot/.stl/.obj/.ply file")
       ->capture_default_str();
   s->add_option("--planner", o->planner, "tape, tsp, nearest, nearest-local, biggest, gtape, gtape-local")->capture_default_str();
-  s->add_option("--seed", m.seed, "mission seed (world details, RRT)")->capture_default_str();
+  s->add_option("--seed", m.seed, "mission seed (world details, RRT)")->check(seed_check())->capture_default_str();
   add_mission_options(s, o->m);
   s->add_option("--fc", m.fc, "run the planner in tape-fc at ADDRESS (udp:HOST:PORT or unix:PATH), lock-step");
   s->add_option("--fc-timeout", m.fc_timeout, "seconds to wait for each of tape-fc's answers")->capture_default_str();

@@ -159,7 +159,7 @@ void register_tsp(CLI::App& app, int& rc) {
   c->add_flag("--json", o->json, "print the result as one JSON object on the last line of stdout");
   c->add_option("--budget", o->kicks, "iterated-local-search kicks (the deterministic work budget)")
       ->check(CLI::Range(0, 100'000'000));
-  c->add_option("--seed", o->seed, "seed of the kicks");
+  c->add_option("--seed", o->seed, "seed of the kicks")->check(seed_check());
   c->add_flag("--baseline", o->baseline, "nearest neighbour + 2-opt instead");
   c->add_option("--repeat", o->repeat, "solve N times, report the median time")->check(CLI::Range(1, 100000));
   c->add_option("--max-nodes", o->max_nodes, "solver capacity (the flight limit by default)")

@@ -344,7 +344,7 @@ void register_world(CLI::App& app, int& rc) {
   list->callback([&rc] { rc = run_list(); });
   CLI::App* info = c->add_subcommand("info", "build a world, print its figures and costs, optionally draw it");
   info->add_option("world", o->world, "a built-in world (tape world list) or a .bt/.ot/.stl/.obj/.ply file")->required();
-  info->add_option("--seed", o->seed, "built-in worlds: the seed");
+  info->add_option("--seed", o->seed, "built-in worlds: the seed")->check(seed_check());
   info->add_option("--res", o->res, "voxel edge in metres (default: the world's own: 0.25, stope-large 0.5, a tree's own, 0.25 for a mesh)")
       ->check(CLI::PositiveNumber)
       ->each([o](const std::string&) { o->res_given = true; });

@@ -118,6 +118,16 @@ foreach(bad "unknown_world|--world|nowhere|unknown world 'nowhere'"
   tape_cli(cli_sim_bad_${label} "-DCMD=${tape_cmd}|sim|${opt}|${val}|--no-progress|--out|${sim_out}_${label}"
            -DRC=nonzero "-DERR_REGEX=^tape: error: sim: .*${msg_re}" -DERR_LINES=1 "-DNO_PATH=${sim_out}_${label}")
 endforeach()
+# A seed is checked before CLI11 converts it: it would wrap "-3" to 2^64 - 3 and fly that mission.
+foreach(bad "sim|-3" "sim|99999999999999999999" "world|info|room-small|-1" "can|rig|-1" "tsp|${TAPE_SHARED_DIR}/data/tsplib/berlin52.tsp|1e3")
+  string(REPLACE "|" ";" parts "${bad}")
+  list(POP_BACK parts val)
+  list(GET parts 0 label)
+  string(REPLACE ";" "|" cmd "${parts}")
+  string(MAKE_C_IDENTIFIER "${val}" id)
+  tape_cli(cli_seed_bad_${label}_${id} "-DCMD=${tape_cmd}|${cmd}|--seed|${val}" -DRC=nonzero
+           "-DERR_REGEX=^tape: error: --seed: '${val}' is not a seed" -DERR_LINES=1)
+endforeach()
 # --resolution's default is the world's own: stope-large's 0.5 m, a tree's own (geb079.bt: 0.08 m).
 tape_cli(cli_sim_own_resolution_large "-DCMD=${tape_cmd}|sim|--world|stope-large|--max-time|2|--no-progress|--json|-"
          -DRC=0 "-DOUT_REGEX=\"resolution_m\":0\\.5,")
