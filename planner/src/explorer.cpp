@@ -104,6 +104,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   lc.retrace_home = config.retrace_home;
   lc.tight_chords = config.tight_chords;
   lc.rrt.grid_pocket_cells = config.grid_pocket_cells;
+  lc.stand_in_cells = config.stand_in_cells;
   local_.set_config(lc);
   tether_.reset(home);
   rth_tracking_ = rth_given_up_ = on_retrace_ = false;
@@ -114,6 +115,7 @@ void Explorer::start(const Vec3& home, const ExplorerConfig& config) {
   state_ = MissionState::kExplore;
   reason_ = ReturnReason::kNone;
   have_goal_ = false;
+  to_stand_in_ = false;
   goal_id_ = 0;
   need_plan_ = true;
   map_changed_ = false;
@@ -159,6 +161,7 @@ const GlobalOutput& Explorer::global_cycle(const PlannerInput& in, const rt::Pha
       }
     } else if (g.have_goal && (!have_goal_ || g.goal_id != goal_id_ || (g.goal - goal_).norm() > 0.5)) {
       have_goal_ = true;
+      to_stand_in_ = false;
       goal_ = g.goal;
       goal_id_ = g.goal_id;
       need_plan_ = true;
@@ -332,6 +335,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
       state_ = MissionState::kExplore;
       reason_ = ReturnReason::kNone;
       have_goal_ = false;
+      to_stand_in_ = false;
       reached_ = false;
       need_plan_ = true;
     }
@@ -342,9 +346,12 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
     reason_ = ReturnReason::kTether;
     need_plan_ = true;
   }
-  if (state_ == MissionState::kExplore && have_goal_ && (pos - goal_).norm() <= config_.arrive_radius) {
-    // Reached: the cluster will be seen and replaced; hold here until the next goal.
+  if (state_ == MissionState::kExplore && have_goal_ &&
+      (pos - (to_stand_in_ ? stand_in_ : goal_)).norm() <= config_.arrive_radius) {
+    // Reached (the goal, or the nearest the drone can come to it): the cluster will be seen and
+    // replaced; hold here until the next goal.
     have_goal_ = false;
+    to_stand_in_ = false;
     reached_ = true;
     reached_pos_ = goal_;
     reached_at_ = in.now;
@@ -362,7 +369,7 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
     // The path being flown, from here, if only the map or its age asked for this replan.
     const bool may_keep = !need_plan_ && !blocked && !finished && config_.keep_margin > 0.0 && path_next_ >= 1 &&
                           path_next_ < path_.size();
-    const Vec3 target = rth ? home_ : goal_;
+    const Vec3 target = rth ? home_ : to_stand_in_ ? stand_in_ : goal_;
     // The drone in Ξ^E's margin (the map found the rock nearer than when the path was planned):
     // every RRT-Rope query from it fails ("start blocked"), and on the way home the fallback
     // retrace is blocked from there too: hall-cluttered seed 5 with L_MAX 78 m hovered 0.3 m
@@ -403,9 +410,17 @@ const PlannerOutput& Explorer::local_cycle(const PlannerInput& in, const rt::Pha
       if (rth) {
         retrace_home(pos);
         reason_ = reason_ == ReturnReason::kNone ? ReturnReason::kNoPath : reason_;
+      } else if (lp.goal_unreachable && !to_stand_in_ && global_.last_try(goal_) &&
+                 local_.stand_in(map_, from, goal_, &stand_in_) && (stand_in_ - pos).norm() > config_.arrive_radius) {
+        // Cut off from here, the last time before it is abandoned: fly to where the drone's side
+        // comes nearest it (ExplorerConfig::stand_in_cells).
+        ++diag_.stand_ins;
+        to_stand_in_ = true;
+        need_plan_ = true;
       } else {
         // Set the goal aside; the global cycle picks another one.
         ++diag_.goals_set_aside;
+        to_stand_in_ = false;
         if (lp.goal_unreachable) ++diag_.goals_unreachable;
         if (lp.beyond_tether) {
           ++diag_.goals_beyond_tether;

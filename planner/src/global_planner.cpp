@@ -88,6 +88,12 @@ void GlobalPlanner::set_aside(const Vec3& viewpoint, int cycles, bool beyond_tet
   aside_.push_back({viewpoint, until, 1, beyond_tether});
 }
 
+bool GlobalPlanner::last_try(const Vec3& viewpoint) const {
+  for (const Aside& a : aside_)
+    if ((a.where - viewpoint).norm() <= kAsideRadius) return a.until != UINT64_MAX && a.count + 1 >= kMaxRetries;
+  return kMaxRetries <= 1;
+}
+
 void GlobalPlanner::reset(const Vec3& home, const FrontierFilters& filters) {
   aside_.clear();
   aside_forgotten_ = 0;
@@ -316,6 +322,7 @@ const GlobalOutput& GlobalPlanner::cycle(PlannerMap& map, const Vec3& drone,
     TspBudget budget;
     budget.max_kicks = config_.tsp_kicks;
     budget.warm_kicks = config_.tsp_warm_kicks;
+    budget.stall_kicks = config_.tsp_stall_kicks;
     budget.seed = cycle_index_;
     TspWarmStart warm;
     warm.ids = node_id_.data();

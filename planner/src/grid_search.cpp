@@ -131,12 +131,16 @@ GridSearchResult GridSearch::run(const CollisionSpace& space, const Vec3& start,
     if (e.g != o.g) continue;  // closed, or a stale entry of a cell reached cheaper since
     e.g |= kClosed;
     ++res.expanded;
+    int c[3];
+    coords(e.key, c);
+    if (const std::uint32_t hc = h(c[0], c[1], c[2]); hc < res.closest_cells) {
+      res.closest_cells = hc;
+      res.closest = centre(e.key);
+    }
     if (e.key == kg) {
       found = o.slot;
       break;
     }
-    int c[3];
-    coords(e.key, c);
     for (int d = 0; d < 6; ++d) {
       int n[3] = {c[0], c[1], c[2]};
       n[d >> 1] += (d & 1) ? 1 : -1;

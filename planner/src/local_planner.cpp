@@ -207,6 +207,14 @@ bool LocalPlanner::build_retrace(const PlannerMap& map, const Vec3& current, con
   return out.push_back(r[r.size() - 1]);
 }
 
+bool LocalPlanner::stand_in(const PlannerMap& map, const Vec3& current, const Vec3& goal, Vec3* out) {
+  if (config_.stand_in_cells == 0) return false;
+  const GridSearchResult near = rrt_.reach_towards(map.xi(), current, goal, config_.stand_in_cells);
+  if (near.status != GridSearchStatus::kNoPath && near.status != GridSearchStatus::kVisitLimit) return false;
+  *out = near.closest;
+  return true;
+}
+
 const LocalPlan& LocalPlanner::plan(const PlannerMap& map, const TetherModel& tether, const Vec3& current,
                                     const Vec3& goal, bool rth, std::uint64_t seed,
                                     std::span<const Vec3> flight) {

@@ -1,6 +1,6 @@
 // Global-cycle latency on a stope-sized volume (100 × 60 × 40 m at 0.25 m: 15.4 M voxels):
 //   build/release/tests/bench/bench_global [cycles] [resolution] [--scans FILE] [--compare] [--incremental]
-//     [--tsp-kicks N] [--warm-kicks N] [--hysteresis M] [--dump FILE]
+//     [--tsp-kicks N] [--warm-kicks N] [--stall-kicks N] [--hysteresis M] [--dump FILE]
 // A cavity (an ellipsoid with pillars in rock) is revealed around a drone that flies a loop
 // through it by an omnidirectional LiDAR (1° rays, 15 m, stopped by rock), one scan per cycle as
 // if scans arrived at 10 Hz; every cycle applies that cycle's map changes and runs the whole
@@ -13,8 +13,8 @@
 //   casting them costs ~7× the cycles themselves: they are written to FILE on the first run (for
 //   these cycles and resolution) and read back from it afterwards.
 // --incremental: the current defaults with GlobalConfig::incremental_clusters on.
-// --tsp-kicks N, --warm-kicks N: the current defaults with GlobalConfig::tsp_kicks / tsp_warm_kicks
-//   set (the TSP's work budget against the tour length, "tour mean").
+// --tsp-kicks N, --warm-kicks N, --stall-kicks N: the current defaults with GlobalConfig::tsp_kicks /
+//   tsp_warm_kicks / tsp_stall_kicks set (the TSP's work budget against the tour length, "tour mean").
 // --hysteresis M: GlobalConfig::goal_hysteresis (0: off, no second TSP solve for the last goal).
 // --dump FILE: one CSV row per cycle of the current defaults: changes, CPU µs of the cycle and of
 //   each phase, clusters, TSP kicks (which cycles make the p99).
@@ -264,6 +264,8 @@ int main(int argc, char** argv) {
       current.tsp_kicks = std::atoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--warm-kicks") && i + 1 < argc) {
       current.tsp_warm_kicks = std::atoi(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--stall-kicks") && i + 1 < argc) {
+      current.tsp_stall_kicks = std::atoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--hysteresis") && i + 1 < argc) {
       current.goal_hysteresis = std::atof(argv[++i]);
     } else if (!std::strcmp(argv[i], "--dump") && i + 1 < argc) {
@@ -279,7 +281,7 @@ int main(int argc, char** argv) {
       res = std::atof(argv[i]);
       ++positional;
     } else {
-      std::fprintf(stderr, "usage: bench_global [cycles] [resolution] [--scans FILE] [--compare] [--incremental] [--tsp-kicks N] [--warm-kicks N] [--hysteresis M] [--dump FILE]\n");
+      std::fprintf(stderr, "usage: bench_global [cycles] [resolution] [--scans FILE] [--compare] [--incremental] [--tsp-kicks N] [--warm-kicks N] [--stall-kicks N] [--hysteresis M] [--dump FILE]\n");
       return 2;
     }
   }

@@ -35,7 +35,7 @@ TEST(LinkProtocol, PoseGoldenBytes) {
   p.changes_total = 300;
   const std::size_t n = lk::encode(p, 0x11223344, buf, sizeof buf);
   ASSERT_EQ(n, 64u);
-  const std::uint8_t head[16] = {'T', 'A', 'P', 'E', 6, 3, 0, 0, 0x44, 0x33, 0x22, 0x11, 48, 0, 0, 0};
+  const std::uint8_t head[16] = {'T', 'A', 'P', 'E', 7, 3, 0, 0, 0x44, 0x33, 0x22, 0x11, 48, 0, 0, 0};
   EXPECT_EQ(std::memcmp(buf, head, 16), 0);
   const std::uint8_t body[48] = {8, 7, 6, 5, 4, 3, 2, 1,                    // time
                                  0, 0, 0, 0, 0, 0, 0xF0, 0x3F,              // x
@@ -68,9 +68,9 @@ TEST(LinkProtocol, HeaderChecks) {
   c[0] = 'X';
   EXPECT_EQ(header_of(c, n, &h), lk::DecodeError::kBadMagic);
   std::memcpy(c, buf, n);
-  c[4] = 5;  // version 5's Output was 8 bytes shorter
+  c[4] = 6;  // version 6's Output was 8 bytes shorter
   EXPECT_EQ(header_of(c, n, &h), lk::DecodeError::kBadVersion);
-  c[4] = 7;
+  c[4] = 8;
   EXPECT_EQ(header_of(c, n, &h), lk::DecodeError::kBadVersion);
   std::memcpy(c, buf, n);
   c[5] = 0;
@@ -197,6 +197,7 @@ TEST(LinkProtocol, OutputRoundTripAndBounds) {
   o.diag.goals_unreachable = 6;
   o.diag.tight_retraces = 7;
   o.diag.margin_starts = 11;  // a value no other field holds
+  o.diag.stand_ins = 12;      // … nor this one
   o.diag.frontier_capped_cycles = 8;
   o.diag.clusters_dropped_max = 9;
   o.diag.frontier_overflow_max = 10;
@@ -217,22 +218,25 @@ TEST(LinkProtocol, OutputRoundTripAndBounds) {
   EXPECT_EQ(q.diag.goals_unreachable, 6u);
   EXPECT_EQ(q.diag.tight_retraces, 7u);
   EXPECT_EQ(q.diag.margin_starts, 11u);
+  EXPECT_EQ(q.diag.stand_ins, 12u);
   EXPECT_EQ(q.diag.frontier_capped_cycles, 8u);
   EXPECT_EQ(q.diag.clusters_dropped_max, 9u);
   EXPECT_EQ(q.diag.frontier_overflow_max, 10u);
   std::uint64_t capped_at_288 = 0;  // the offsets of VEHICLE_LINK.md
   std::uint32_t dropped_at_296 = 0, overflow_at_300 = 0, contacts_at_304 = 0;
-  std::uint64_t margin_at_308 = 0;
+  std::uint64_t margin_at_308 = 0, stand_ins_at_316 = 0;
   std::memcpy(&capped_at_288, buf + 16 + 288, 8);
   std::memcpy(&dropped_at_296, buf + 16 + 296, 4);
   std::memcpy(&overflow_at_300, buf + 16 + 300, 4);
   std::memcpy(&contacts_at_304, buf + 16 + 304, 4);
   std::memcpy(&margin_at_308, buf + 16 + 308, 8);
+  std::memcpy(&stand_ins_at_316, buf + 16 + 316, 8);
   EXPECT_EQ(capped_at_288, 8u);
   EXPECT_EQ(dropped_at_296, 9u);
   EXPECT_EQ(overflow_at_300, 10u);
   EXPECT_EQ(contacts_at_304, 3u);
   EXPECT_EQ(margin_at_308, 11u);
+  EXPECT_EQ(stand_ins_at_316, 12u);
   EXPECT_EQ(q.diag.contacts_max, 3u);
   EXPECT_EQ(q.setpoints[255][0], o.setpoints[255][0]);  // bit for bit
   o.changes_consumed = 101;  // more taken than received: impossible

@@ -17,7 +17,7 @@ run_arm() { "$qemu" -L /usr/aarch64-linux-gnu "$@"; }
 mkdir -p "$work"
 rm -f "$work"/*.json "$work"/*.log
 
-keys="world;planner;seed;completed;returned_home;timed_out;end_state;return_reason;distance_m;max_tether_m;final_tether_m;l_max_m;resolution_m;within_l_max;model_max_tether_m;model_final_tether_m;explored_fraction;mission_time_s;contact_points_max;options_chosen;replans;plan_failures;retrace_fallbacks;goals_set_aside;goals_not_cleared;goals_beyond_tether;goals_unreachable;way_home_overflows;tight_retraces;margin_starts;sorties;predictions;frontier_capacity;scans;planner_memory_bytes;heap_allocations_after_init"
+keys="world;planner;seed;completed;returned_home;timed_out;end_state;return_reason;distance_m;max_tether_m;final_tether_m;l_max_m;resolution_m;within_l_max;model_max_tether_m;model_final_tether_m;explored_fraction;mission_time_s;contact_points_max;options_chosen;replans;plan_failures;retrace_fallbacks;goals_set_aside;goals_not_cleared;goals_beyond_tether;goals_unreachable;way_home_overflows;tight_retraces;margin_starts;stand_ins;sorties;predictions;frontier_capacity;scans;planner_memory_bytes;heap_allocations_after_init"
 for m in "stope-incline 1" "room-small 3"; do
   set -- $m
   w=$1 s=$2

@@ -54,7 +54,7 @@ grep -q '"name":"local","thread":"planner"' "$work/fc-histograms.json" || fail "
 $emu "$tape" sim --world "$world" --seed "$seed" $mission --no-progress --json "$work/inproc.json" > "$work/sim.log" 2>&1 \
   || { cat "$work/sim.log" >&2; fail "tape sim (in process) failed"; }
 "$cmake" -DA="$work/inproc.json" -DB="$work/fc.json" \
-  "-DKEYS=completed;returned_home;timed_out;end_state;return_reason;distance_m;max_tether_m;final_tether_m;model_max_tether_m;model_final_tether_m;explored_fraction;mission_time_s;contact_points_max;options_chosen;replans;plan_failures;retrace_fallbacks;goals_set_aside;goals_not_cleared;goals_beyond_tether;goals_unreachable;way_home_overflows;tight_retraces;margin_starts;sorties;predictions;frontier_capacity;scans;heap_allocations_after_init" \
+  "-DKEYS=completed;returned_home;timed_out;end_state;return_reason;distance_m;max_tether_m;final_tether_m;model_max_tether_m;model_final_tether_m;explored_fraction;mission_time_s;contact_points_max;options_chosen;replans;plan_failures;retrace_fallbacks;goals_set_aside;goals_not_cleared;goals_beyond_tether;goals_unreachable;way_home_overflows;tight_retraces;margin_starts;stand_ins;sorties;predictions;frontier_capacity;scans;heap_allocations_after_init" \
   -P "$here/json_fields_equal.cmake" || fail "the missions differ"
 if [ -n "$max_time" ]; then
   grep -Eq '"capped_cycles": *[1-9]' "$work/inproc.json" || fail "no frontier capacity reached in $max_time s (frontier_capacity.capped_cycles 0)"

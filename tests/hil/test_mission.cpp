@@ -253,6 +253,29 @@ TEST(Mission, ADroneInTheMarginComesHome) {
   EXPECT_EQ(r.diagnostics.retrace_fallbacks, 0u);
 }
 
+// A goal proved cut off is flown towards the last time before it is abandoned
+// (planner::ExplorerConfig::stand_in_cells): at 2 m/s stope-narrow seed 8 found a pocket's
+// viewpoint sealed off by unknown space (its neck never seen), tried it three times in 4 s from
+// where the drone was, 4 m off, abandoned it and came home with 97.5 % seen.
+TEST(Mission, ACutOffGoalIsFlownTowards) {
+  MissionConfig c;
+  c.world = "stope-narrow";
+  c.seed = 8;
+  c.speed = 2.0;
+  c.stand_in_cells = 0;
+  const hil::MissionResult r0 = fly(c);
+  c.stand_in_cells = planner::ExplorerConfig{}.stand_in_cells;
+  const hil::MissionResult r1 = fly(c);
+  EXPECT_GT(r0.diagnostics.goals_unreachable, 0u) << "the premise: goals proved cut off";
+  EXPECT_LT(r0.explored_fraction, 0.99) << "the premise: … and left";
+  EXPECT_EQ(r0.diagnostics.stand_ins, 0u);
+  EXPECT_GE(r1.diagnostics.stand_ins, 1u);
+  EXPECT_GE(r1.explored_fraction, 0.99);
+  EXPECT_TRUE(r1.completed) << r1.end_state;
+  EXPECT_LE(r1.max_tether_m, r1.l_max_m);
+  EXPECT_LE(r1.final_tether_m, 0.5);
+}
+
 // Home is reached at the way home's end, not in passing while the tether is still wound
 // (planner::Explorer): at 2 m/s hall seed 1 flew out of the hall past home towards a goal behind
 // it with 46.7 m of tether round the racks, turned for home there, and was done 2.7 m later with

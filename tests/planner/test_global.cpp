@@ -329,6 +329,33 @@ TEST(GlobalPlanner, DeterministicAndAllocationFree) {
   EXPECT_EQ(guard.allocations(), 0u) << guard.describe();
 }
 
+// GlobalConfig::tsp_stall_kicks reaches the solver: a cycle's solve ends once that many kicks in
+// a row found nothing shorter, instead of spending its whole budget; 0 spends it all.
+TEST(GlobalPlanner, TheTourSolveEndsWhenItsKicksStall) {
+  Room f;
+  double length[2] = {};
+  for (const int stall : {0, 10}) {
+    Global g;
+    GlobalConfig c;
+    c.tsp_stall_kicks = stall;
+    g.gp.set_config(c);
+    const GlobalOutput& out = first_cycle(g, f, Vec3(12, 10, 3));
+    ASSERT_TRUE(out.have_goal);
+    ASSERT_TRUE(out.tsp.ok());
+    ASSERT_GT(out.reachable, 3u);
+    if (stall == 0) {
+      EXPECT_EQ(out.tsp.stopped_by, TspStop::kBudget);
+      EXPECT_EQ(out.tsp.kicks, c.tsp_kicks);
+    } else {
+      EXPECT_EQ(out.tsp.stopped_by, TspStop::kConverged);
+      EXPECT_GE(out.tsp.kicks, stall);
+      EXPECT_LT(out.tsp.kicks, c.tsp_kicks);
+    }
+    length[stall != 0] = out.tsp.length;
+  }
+  EXPECT_LE(length[1], length[0] * 1.05) << "a few viewpoints: the stalled search is as good, or nearly";
+}
+
 // The drone crosses the room north to south in front of the frontier (x = 16): the first
 // viewpoint of the best tour changes hands along the way. With the hysteresis the last goal
 // stays first while its tour is at most goal_hysteresis longer, so the goal changes less often,

@@ -546,6 +546,27 @@ TEST(GridSearch, ReachesProvesASealedPocketFromItsSide) {
   EXPECT_EQ(out.back(), Vec3(3.8, 1, 1.5));
 }
 
+// A search that does not reach its goal says where it came nearest: from outside the sealed box,
+// just outside its floor or roof (the goal's cell is 5 cells above the floor's underside, 8 from
+// a side wall's face), whether the outside ran dry or the budget ran out first.
+TEST(GridSearch, AFailedSearchSaysWhereItCameNearest) {
+  BoxWorld w = hollow_box_world();
+  const Vec3 out_side(0.5, 0.5, 1), in_side(2.75, 2.75, 1);
+  OwnedGridSearch g;
+  for (const std::uint32_t budget : {40000u, 4000u}) {
+    const planner::GridSearchResult res = g.search.reaches(w, out_side, in_side, budget);
+    EXPECT_EQ(res.status, budget == 40000u ? planner::GridSearchStatus::kNoPath : planner::GridSearchStatus::kVisitLimit);
+    EXPECT_EQ(res.closest_cells, 5u) << budget;
+    EXPECT_TRUE(w.point_free(res.closest));
+    EXPECT_TRUE(res.closest.z() < 0.5 || res.closest.z() > 1.5) << res.closest.transpose() << ": outside the box";
+    EXPECT_LE((res.closest - in_side).norm(), 0.6);
+  }
+  // Reached: the goal's own cell.
+  const planner::GridSearchResult res = g.search.reaches(w, out_side, Vec3(3.8, 1, 1.5), 4000);
+  ASSERT_TRUE(res.ok());
+  EXPECT_EQ(res.closest_cells, 0u);
+}
+
 // RRT-Rope's fallback towards a goal sealed in a pocket: the same answer (no path) with the
 // search from the goal's side first (RrtConfig::grid_pocket_cells), without the flood of the
 // start's side. And with a grid search too small to flood the outside (as the drone's side of a

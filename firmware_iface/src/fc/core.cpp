@@ -390,6 +390,7 @@ void FlightCore::fill_output(link::Output& o, Step cycle, std::uint32_t step_seq
   w.goals_unreachable = d.goals_unreachable;
   w.tight_retraces = d.tight_retraces;
   w.margin_starts = d.margin_starts;
+  w.stand_ins = d.stand_ins;
   w.frontier_capped_cycles = d.frontier_capped_cycles;
   w.clusters_dropped_max = d.clusters_dropped_max;
   w.frontier_overflow_max = d.frontier_overflow_max;

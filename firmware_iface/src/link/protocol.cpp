@@ -364,6 +364,7 @@ std::size_t encode(const Output& m, std::uint32_t seq, std::uint8_t* buf, std::s
   w.u32(d.frontier_overflow_max);
   w.u32(d.contacts_max);
   w.u64(d.margin_starts);
+  w.u64(d.stand_ins);
   w.u16(m.setpoint_count);
   w.u16(0);
   for (std::size_t i = 0; i < m.setpoint_count; ++i)
@@ -418,6 +419,7 @@ DecodeError decode(const std::uint8_t* p, std::size_t n, Output* m) {
   d.frontier_overflow_max = r.u32();
   d.contacts_max = r.u32();
   d.margin_starts = r.u64();
+  d.stand_ins = r.u64();
   m->setpoint_count = r.u16();
   r.reserved(2);
   if (m->setpoint_count > kMaxSetpoints) return DecodeError::kBadCount;

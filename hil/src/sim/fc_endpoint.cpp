@@ -251,6 +251,7 @@ class FcEndpoint final : public PlannerEndpoint {
     diag_.goals_unreachable = d.goals_unreachable;
     diag_.tight_retraces = d.tight_retraces;
     diag_.margin_starts = d.margin_starts;
+    diag_.stand_ins = d.stand_ins;
     diag_.frontier_capped_cycles = d.frontier_capped_cycles;
     diag_.clusters_dropped_max = d.clusters_dropped_max;
     diag_.frontier_overflow_max = d.frontier_overflow_max;

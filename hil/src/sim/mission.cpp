@@ -139,6 +139,8 @@ std::unique_ptr<Mission> Mission::create(const MissionConfig& c, std::string* er
   if (const char* v = std::getenv("TAPE_DEBUG_COMMIT_RETRACE")) ec.commit_retrace = std::atoi(v) != 0;  // experiments
   if (const char* v = std::getenv("TAPE_DEBUG_GREEDY_HOLD")) ec.greedy_hold = std::atoi(v) != 0;  // experiments
   if (const char* v = std::getenv("TAPE_DEBUG_POCKET_CELLS")) ec.grid_pocket_cells = static_cast<std::uint32_t>(std::atol(v));  // experiments
+  ec.stand_in_cells = c.stand_in_cells;
+  if (const char* v = std::getenv("TAPE_DEBUG_STAND_IN_CELLS")) ec.stand_in_cells = static_cast<std::uint32_t>(std::atol(v));  // experiments
   m->lidar_rng_.reseed(c.seed, 0x4C69444152ull);  // "LiDAR": its own stream, independent of the planner's
   m->explorer_->start(w.home(), ec);
   if (!(m->planner_ = make_endpoint(c, lim, ec, w.home(), *m->explorer_, error))) return nullptr;

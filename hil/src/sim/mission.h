@@ -68,6 +68,9 @@ struct MissionConfig {
   double goal_hysteresis_share = planner::ExplorerConfig{}.goal_hysteresis_share;
   bool tight_chords = planner::ExplorerConfig{}.tight_chords;
   bool commit_retrace = planner::ExplorerConfig{}.commit_retrace;
+  // planner::ExplorerConfig::stand_in_cells (0: a goal proved cut off is set aside at once). For
+  // tests and experiments (TAPE_DEBUG_STAND_IN_CELLS), as the four above.
+  std::uint32_t stand_in_cells = planner::ExplorerConfig{}.stand_in_cells;
   bool can = false;
   std::string can_faults;      // CanRig fault string ("loss=0.3,…"), implies can
   // tape-fc (sim/planner_endpoint.h): the planner runs there, over the vehicle link, lock-step.

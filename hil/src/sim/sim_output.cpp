@@ -75,6 +75,7 @@ nlohmann::json to_json(const MissionResult& r) {
   j["way_home_overflows"] = d.way_home_overflows;
   j["tight_retraces"] = d.tight_retraces;
   j["margin_starts"] = d.margin_starts;
+  j["stand_ins"] = d.stand_ins;
   j["sorties"] = d.sorties;
   j["predictions"] = {{"run", d.predictions}, {"shared", d.predictions_shared}, {"pruned", d.predictions_pruned}};
   j["frontier_capacity"] = {{"capped_cycles", d.frontier_capped_cycles},

@@ -461,7 +461,7 @@ const char* const kKnownColumns[] = {
     "cycles.global.max_us", "cycles.local.count", "cycles.local.p50_us", "cycles.local.p99_us",
     "cycles.local.max_us", "planner_memory_bytes", "heap_allocations_after_init", "cpu_s", "worker_cpu_s",
     "worker_wall_s", "worker_max_rss_mib", "scans", "replans", "plan_failures", "retrace_fallbacks",
-    "goals_set_aside", "goals_not_cleared", "goals_beyond_tether", "goals_unreachable", "way_home_overflows", "tight_retraces", "margin_starts", "sorties",
+    "goals_set_aside", "goals_not_cleared", "goals_beyond_tether", "goals_unreachable", "way_home_overflows", "tight_retraces", "margin_starts", "stand_ins", "sorties",
     "predictions.run", "predictions.shared", "predictions.pruned", "frontier_capacity.capped_cycles",
     "frontier_capacity.clusters_dropped_max", "frontier_capacity.voxels_overflowed_max"};
 

@@ -9,8 +9,9 @@
 // the path ahead left Ξ^E, and when the path ran out; between those, the local cycle only
 // updates the tether model and the breadcrumbs and hands out the rest of the current path. When
 // no path can be found: while exploring, the goal is set aside (the global cycle picks another
-// next time); while returning home, the drone retraces its breadcrumbs — the way it came, which
-// the tether followed too. A drone outside Ξ^E (in the robot-radius margin: the map found rock
+// next time; a goal proved cut off, the last time before it would be abandoned, is first flown
+// towards: ExplorerConfig::stand_in_cells); while returning home, the drone retraces its
+// breadcrumbs — the way it came, which the tether followed too. A drone outside Ξ^E (in the robot-radius margin: the map found rock
 // nearer than when its path was planned) is planned from the nearest Ξ^E point within
 // LocalConfig::snap_radius in sight of it, and flies there first by a tight chord (checked in
 // the obstacle view; counted in margin_starts): from the drone itself every RRT-Rope query fails.
@@ -110,6 +111,17 @@ struct ExplorerConfig {
   bool tight_chords = LocalConfig{}.tight_chords;  // LocalConfig's
   bool greedy_hold = GlobalConfig{}.greedy_hold;                        // GlobalConfig's
   std::uint32_t grid_pocket_cells = RrtConfig{}.grid_pocket_cells;      // LocalConfig::rrt's
+  // A goal proved cut off (LocalPlan::goal_unreachable) for the last time before it would be
+  // abandoned (GlobalPlanner::last_try) is first flown towards: to its stand-in, the nearest
+  // point of the drone's side (LocalPlanner::stand_in), if that is farther than arrive_radius from
+  // the drone; there the goal counts as reached (the scans may find the way in, or clear it from
+  // there; else it is set aside after `linger`, as any goal not cleared, and so abandoned).
+  // Set aside at once instead, a viewpoint sealed off by unknown space was tried three times
+  // from wherever the drone was and abandoned: stope-narrow seed 8 at 2 m/s ended with 97.5 %
+  // seen. Flown towards at every proof, stope-large's TAPE flights were 7 % longer (measured with
+  // the TSP's stall rule on; most such places open up as the drone passes by later).
+  // LocalConfig::stand_in_cells (0: never).
+  std::uint32_t stand_in_cells = LocalConfig{}.stand_in_cells;
   // A mission that comes home with nothing left to explore, while goals were set aside this
   // sortie because every path there needed more than l_max (the tether was wound round the
   // clutter) though a path from home needs less (LocalPlan::from_home_length), goes out again
@@ -146,6 +158,8 @@ struct ExplorerDiagnostics {
   // Plans made with the drone outside Ξ^E (in the robot-radius margin: the map found rock nearer
   // than when its path was planned): planned from the nearest Ξ^E point, reached by a tight chord.
   std::uint64_t margin_starts = 0;
+  // Goals proved cut off that were flown towards, to their stand-in (ExplorerConfig::stand_in_cells).
+  std::uint64_t stand_ins = 0;
   std::uint64_t sorties = 1;             // flights out from home (ExplorerConfig::max_sorties)
   std::uint64_t option_chosen[kPathOptions] = {};
   // The local planner's tether predictions (LocalPlan): run, reused from an identical option, and
@@ -250,6 +264,8 @@ class Explorer {
   ReturnReason reason_ = ReturnReason::kNone;
   bool have_goal_ = false;
   Vec3 goal_ = Vec3::Zero();
+  bool to_stand_in_ = false;        // the path leads to stand_in_, the goal's stand-in
+  Vec3 stand_in_ = Vec3::Zero();
   std::uint32_t goal_id_ = 0;
   bool need_plan_ = true;
   bool map_changed_ = false;

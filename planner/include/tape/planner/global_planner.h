@@ -44,6 +44,14 @@ struct GlobalConfig {
   // … when the tour is warm-started from the last cycle's: this many, plus the share of tsp_kicks
   // that the new viewpoints call for (TspBudget::warm_kicks); −1: tsp_kicks every cycle.
   std::int32_t tsp_warm_kicks = 100;
+  // … and a solve ends after this many kicks in a row that did not shorten the tour
+  // (TspBudget::stall_kicks; 0: never). A warm tour is mostly at its optimum already, so most of a
+  // cycle's kicks confirm it: 40 halves the kicks and takes a quarter off the TSP's time for
+  // +0.12 % of tour (bench_global; planner/README.md). Not the default: it changes every tour,
+  // so every flight, and the hall's outcomes are chaotic: with 40 the default study met every
+  // target again with 7 % less CPU, but two of 48 held-out TAPE flights broke L_MAX (hall seeds
+  // 10 and 22, hil/STUDY_LOG.md stop 39), none without.
+  std::int32_t tsp_stall_kicks = 0;
   int revalidate_budget = 64;    // roadmap edges re-checked per cycle after Ξ^E losses
   // An idle cycle — no map change applied, no goal set aside or back, the drone within
   // idle_move metres of where the tour was last solved — keeps the last tour (O(1)): the map
@@ -97,6 +105,7 @@ struct GlobalConfig {
   static GlobalConfig legacy() {
     GlobalConfig c;
     c.tsp_warm_kicks = -1;
+    c.tsp_stall_kicks = 0;
     c.incremental_clusters = false;
     c.visibility_checks = 3000;
     c.nearest_pairs_first = false;
@@ -172,6 +181,9 @@ class GlobalPlanner {
   // path there needed more than l_max); a place keeps it once given (GlobalOutput::
   // aside_beyond_tether). O(kMaxAside).
   void set_aside(const Vec3& viewpoint, int cycles, bool beyond_tether = false);
+  // Whether set_aside(viewpoint, …) now would abandon the place (its kMaxRetries-th time).
+  // O(kMaxAside).
+  bool last_try(const Vec3& viewpoint) const;
   // Forgets every place set aside (a new sortie from home: with the tether home, places beyond
   // its reach before may not be now). O(1).
   void forget_asides() {

@@ -58,6 +58,10 @@ struct GridSearchResult {
   std::uint32_t visited = 0;
   std::uint32_t chain = 0;           // cells on the path found
   std::uint32_t segment_checks = 0;  // of the thinning
+  // The expanded cell nearest the goal (Manhattan, in cells; the first such in expansion order),
+  // its centre: where the start's side comes closest to the goal when they are not joined.
+  Vec3 closest = Vec3::Zero();
+  std::uint32_t closest_cells = 0xffffffffu;  // its distance to the goal's cell, in cells
   bool ok() const { return status == GridSearchStatus::kOk; }
 };
 
@@ -75,7 +79,8 @@ class GridSearch {
                         double los_reach = 8.0);
   // The same search without the path, with at most max_visited cells (≤ the limit): kOk if goal
   // is reached, kNoPath if start's side ran dry first (the two are not joined), kVisitLimit if
-  // the budget did. Time: O(max_visited) expansions at most, no thinning.
+  // the budget did. Time: O(max_visited) expansions at most, no thinning. Either way `closest`
+  // says where the search came nearest the goal.
   GridSearchResult reaches(const CollisionSpace& space, const Vec3& start, const Vec3& goal, std::uint32_t max_visited);
 
  private:

@@ -117,6 +117,8 @@ struct LocalConfig {
   // Options that could not be chosen are not predicted (the file comment). False: every option is
   // (the same choice, slower; for tests and measurement).
   bool prune_predictions = true;
+  // Cells of stand_in()'s search (0: no stand-ins).
+  std::uint32_t stand_in_cells = 16384;
 };
 
 struct OptionScore {
@@ -175,6 +177,12 @@ class LocalPlanner {
   const LocalPlan& plan(const PlannerMap& map, const TetherModel& tether, const Vec3& current,
                         const Vec3& goal, bool rth, std::uint64_t seed,
                         std::span<const Vec3> flight = {});
+  // For a goal proved cut off (LocalPlan::goal_unreachable): the point of the drone's side of Ξ^E
+  // nearest it, by a grid search from `current` on LocalConfig::stand_in_cells cells
+  // (GridSearchResult::closest): the closest look at a place that cannot be reached. False if
+  // there is none (stand_in_cells 0, the search reached the goal after all, or `current` is not
+  // free). Time: O(stand_in_cells) expansions, ~2 ms here for 16384.
+  bool stand_in(const PlannerMap& map, const Vec3& current, const Vec3& goal, Vec3* out);
 
   // The decision function (5) of an arbitrary path (path[0] = the drone), e.g. the rest of the
   // path being flown. One tether prediction; uses the prediction scratch.

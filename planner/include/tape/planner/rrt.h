@@ -108,6 +108,14 @@ class RrtRope {
   RrtResult plan_path(const CollisionSpace& xi_e, const Vec3& start, const Vec3& goal, rt::Rng& rng,
                       Path& out, const RrtConfig& config = {});
 
+  // The grid fallback's search from start towards goal on at most max_cells cells, without a
+  // path (GridSearch::reaches): where start's side of xi_e comes nearest goal (`closest`), for a
+  // goal proved cut off. Time: O(max_cells) expansions.
+  GridSearchResult reach_towards(const CollisionSpace& xi_e, const Vec3& start, const Vec3& goal,
+                                 std::uint32_t max_cells) {
+    return grid_search_.reaches(xi_e, start, goal, max_cells);
+  }
+
   // The node of tree `tree` (0: start's, 1: goal's) of the last query nearest to q, by the grid
   // or by brute force; -1 if the tree is empty. For tests and benchmarks. O(cells searched) or
   // O(nodes).

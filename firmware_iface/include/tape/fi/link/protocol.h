@@ -22,9 +22,9 @@
 namespace tape::fi::link {
 
 inline constexpr std::uint32_t kMagic = 0x45504154u;  // the bytes 'T' 'A' 'P' 'E' on the wire
-inline constexpr std::uint8_t kVersion = 6;  // 2: Output carries the sortie count; 3: unreachable goals, prediction counts;
+inline constexpr std::uint8_t kVersion = 7;  // 2: Output carries the sortie count; 3: unreachable goals, prediction counts;
                                               // 4: tight retraces; 5: Hello's reserve and sorties, Output's frontier capacity;
-                                              // 6: margin starts
+                                              // 6: margin starts; 7: stand-ins
 inline constexpr std::size_t kHeaderSize = 16;
 inline constexpr std::size_t kMaxDatagram = 65000;    // fits UDP (65507) and Unix datagrams
 inline constexpr std::size_t kMaxChangesPerBatch = 4096;
@@ -144,6 +144,7 @@ struct Diagnostics {  // planner::ExplorerDiagnostics on the wire
   std::uint32_t clusters_dropped_max = 0, frontier_overflow_max = 0;
   std::uint32_t contacts_max = 1;
   std::uint64_t margin_starts = 0;
+  std::uint64_t stand_ins = 0;
 };
 
 struct Output {
@@ -231,7 +232,7 @@ inline constexpr std::size_t kHelloPayload = 160;
 inline constexpr std::size_t kHelloAckPayload = 8 + kReasonLen + kSoftwareLen;
 inline constexpr std::size_t kPosePayload = 48;
 inline constexpr std::size_t kMapChangesFixed = 16;
-inline constexpr std::size_t kOutputFixed = 320;
+inline constexpr std::size_t kOutputFixed = 328;
 inline constexpr std::size_t kHistRequestPayload = 8;
 inline constexpr std::size_t kHistFixed = 12;
 inline constexpr std::size_t kByePayload = 8;
