@@ -11,10 +11,11 @@
 // no path can be found: while exploring, the goal is set aside (the global cycle picks another
 // next time; a goal proved cut off, the last time before it would be abandoned, is first flown
 // towards: ExplorerConfig::stand_in_cells); while returning home, the drone retraces its
-// breadcrumbs — the way it came, which the tether followed too. A drone outside Ξ^E (in the robot-radius margin: the map found rock
-// nearer than when its path was planned) is planned from the nearest Ξ^E point within
-// LocalConfig::snap_radius in sight of it, and flies there first by a tight chord (checked in
-// the obstacle view; counted in margin_starts): from the drone itself every RRT-Rope query fails.
+// breadcrumbs — the way it came, which the tether followed too. A drone outside Ξ^E (in the
+// robot-radius margin: the map found rock nearer than when its path was planned) is planned
+// from the nearest Ξ^E point within LocalConfig::snap_radius in sight of it, and flies there
+// first by a tight chord (checked in the obstacle view; counted in margin_starts): from the
+// drone itself every RRT-Rope query fails.
 //
 // Inputs and outputs are plain structs: pose, time and map changes in; setpoints, the chosen
 // option and diagnostics out. The two cycles share the map and are not to be called concurrently

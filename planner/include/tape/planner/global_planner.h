@@ -105,7 +105,6 @@ struct GlobalConfig {
   static GlobalConfig legacy() {
     GlobalConfig c;
     c.tsp_warm_kicks = -1;
-    c.tsp_stall_kicks = 0;
     c.incremental_clusters = false;
     c.visibility_checks = 3000;
     c.nearest_pairs_first = false;
