@@ -8,8 +8,16 @@
 int main(int argc, char** argv) {
   CLI::App app{"tape: tether-aware exploration planner, desk tool"};
   app.require_subcommand(1);
-  app.failure_message([](const CLI::App*, const CLI::Error& e) {
-    return std::string("tape: error: ") + e.what() + "\n";
+  // CLI11's own errors (a value it cannot convert, a failed check, an unknown option) in the
+  // commands' form: "tape: error: SUBCOMMAND: …", exit 2. Help and --version keep CLI11's exit 0.
+  app.failure_message([](const CLI::App* a, const CLI::Error& e) {
+    std::string where;
+    for (const CLI::App* s = a; s != nullptr;) {
+      const auto parsed = s->get_subcommands();
+      s = parsed.empty() ? nullptr : parsed.front();
+      if (s != nullptr) where += (where.empty() ? "" : " ") + s->get_name();
+    }
+    return std::string("tape: error: ") + (where.empty() ? "" : where + ": ") + e.what() + "\n";
   });
   int rc = 0;
   tape::hil::register_selfcheck(app, rc);
@@ -22,7 +30,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
   }
   return rc;
 }

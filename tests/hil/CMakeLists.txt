@@ -119,15 +119,24 @@ foreach(bad "unknown_world|--world|nowhere|unknown world 'nowhere'"
            -DRC=nonzero "-DERR_REGEX=^tape: error: sim: .*${msg_re}" -DERR_LINES=1 "-DNO_PATH=${sim_out}_${label}")
 endforeach()
 # A seed is checked before CLI11 converts it: it would wrap "-3" to 2^64 - 3 and fly that mission.
-foreach(bad "sim|-3" "sim|99999999999999999999" "world|info|room-small|-1" "can|rig|-1" "tsp|${TAPE_SHARED_DIR}/data/tsplib/berlin52.tsp|1e3")
+# CLI11's errors name the subcommand and exit 2, as the commands' own checks do.
+foreach(bad "sim|sim|-3" "sim|sim|99999999999999999999" "world info|world|info|room-small|-1" "can rig|can|rig|-1"
+        "tsp|tsp|${TAPE_SHARED_DIR}/data/tsplib/berlin52.tsp|1e3")
   string(REPLACE "|" ";" parts "${bad}")
   list(POP_BACK parts val)
+  list(POP_FRONT parts where)
   list(GET parts 0 label)
   string(REPLACE ";" "|" cmd "${parts}")
   string(MAKE_C_IDENTIFIER "${val}" id)
-  tape_cli(cli_seed_bad_${label}_${id} "-DCMD=${tape_cmd}|${cmd}|--seed|${val}" -DRC=nonzero
-           "-DERR_REGEX=^tape: error: --seed: '${val}' is not a seed" -DERR_LINES=1)
+  tape_cli(cli_seed_bad_${label}_${id} "-DCMD=${tape_cmd}|${cmd}|--seed|${val}" -DRC=2
+           "-DERR_REGEX=^tape: error: ${where}: --seed: '${val}' is not a seed" -DERR_LINES=1)
 endforeach()
+tape_cli(cli_sim_bad_speed_text "-DCMD=${tape_cmd}|sim|--speed|fast" -DRC=2
+         "-DERR_REGEX=^tape: error: sim: Could not convert: --speed = fast" -DERR_LINES=1)
+tape_cli(cli_sim_unknown_option "-DCMD=${tape_cmd}|sim|--sped|2" -DRC=2
+         "-DERR_REGEX=^tape: error: sim: The following argument" -DERR_LINES=1)
+tape_cli(cli_no_subcommand "-DCMD=${tape_cmd}" -DRC=2 "-DERR_REGEX=^tape: error: A subcommand is required" -DERR_LINES=1)
+tape_cli(cli_help_exit_0 "-DCMD=${tape_cmd}|sim|--help" -DRC=0 "-DOUT_REGEX=--planner")
 # --resolution's default is the world's own: stope-large's 0.5 m, a tree's own (geb079.bt: 0.08 m).
 tape_cli(cli_sim_own_resolution_large "-DCMD=${tape_cmd}|sim|--world|stope-large|--max-time|2|--no-progress|--json|-"
          -DRC=0 "-DOUT_REGEX=\"resolution_m\":0\\.5,")

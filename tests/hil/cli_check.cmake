@@ -1,4 +1,4 @@
-# cmake -DCMD="a|b|c" [-DCMD2="d|e"] [-DINPUT=file] -DRC=0|nonzero [-DOUT_REGEX=re] [-DERR_REGEX=re]
+# cmake -DCMD="a|b|c" [-DCMD2="d|e"] [-DINPUT=file] -DRC=0|nonzero|N [-DOUT_REGEX=re] [-DERR_REGEX=re]
 #       [-DERR_LINES=n] [-DNO_PATH=path] -P cli_check.cmake
 # Runs CMD (piped into CMD2 when given, with INPUT as the first command's stdin) and checks the
 # exit status, stdout and stderr, and that NO_PATH was not created. "|" separates arguments (so
@@ -18,6 +18,8 @@ if(RC STREQUAL "0" AND NOT rc STREQUAL "0")
   string(APPEND fail "exit status ${rc}, expected 0\n")
 elseif(RC STREQUAL "nonzero" AND rc STREQUAL "0")
   string(APPEND fail "exit status 0, expected non-zero\n")
+elseif(NOT RC STREQUAL "0" AND NOT RC STREQUAL "nonzero" AND NOT rc STREQUAL "${RC}")
+  string(APPEND fail "exit status ${rc}, expected ${RC}\n")
 endif()
 if(DEFINED OUT_REGEX AND NOT out MATCHES "${OUT_REGEX}")
   string(APPEND fail "stdout does not match: ${OUT_REGEX}\n")
