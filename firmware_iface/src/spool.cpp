@@ -35,6 +35,11 @@ void SpoolDriver::observe(rt::Nanos now, double model_length) {
   if (state_.stale) return;  // the snag timer is frozen on old data
   const double err = std::fabs(state_.length_error);
   if (err > cfg_.snag_length) {
+    if (snag_accum_ == 0 || err > snag_ref_) snag_ref_ = err;
+    if (err < snag_ref_ - cfg_.snag_closing) {  // closing: the spool is catching up
+      snag_ref_ = err;
+      snag_accum_ = 0;
+    }
     snag_accum_ += dt;
     if (!state_.snag && snag_accum_ > cfg_.snag_time) {
       state_.snag = true;

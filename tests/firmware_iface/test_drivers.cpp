@@ -114,6 +114,25 @@ TEST(SpoolDriver, SnagNeedsASustainedDifferenceOnFreshData) {
   EXPECT_FALSE(d.state().snag);
 }
 
+TEST(SpoolDriver, ASpoolCatchingUpWithTheModelIsNoSnag) {
+  // The model's length steps down 4 m (the string came off a contact); the spool reels in at
+  // 1 m/s, so the difference stays above 1 m for 3 s, but it keeps closing.
+  auto fly = [](double reel_in) {
+    SpoolDriver d{SpoolConfig{}};
+    double measured = 30.0;
+    for (rt::Nanos t = 0; t < 10 * rt::kSecond; t += 10 * ms) {
+      const double model = t < rt::kSecond ? 30.0 : 26.0;
+      if (t >= rt::kSecond) measured = std::max(model, measured - reel_in * 0.01);
+      d.on_status(ActuatorStatus{0, static_cast<float>(measured), 5.0f, 0.0f, 127}, t);
+      d.observe(t, model);
+    }
+    return d.state().snags;
+  };
+  EXPECT_EQ(fly(1.0), 0u);
+  EXPECT_EQ(fly(0.2), 1u);  // 0.4 m per 2 s: too slow to be catching up
+  EXPECT_EQ(fly(0.0), 1u);  // not following at all (a jammed drum)
+}
+
 TEST(EscBank, Checks) {
   EscBankConfig c;
   EscBank b(c);

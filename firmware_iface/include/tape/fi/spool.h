@@ -13,8 +13,10 @@
 // leaves the taut-keeping to the spool's own controller.
 //
 // Snag: |L_model − L_measured| > snag_length for longer than snag_time, judged on fresh statuses
-// only (a stale or missing status freezes the timer rather than raising a snag on old data). The
-// snag clears when the difference falls below snag_length / 2.
+// only (a stale or missing status freezes the timer rather than raising a snag on old data), and
+// not while the difference is closing (down by snag_closing from its peak: the timer restarts),
+// so a spool catching up with a step of the model is not a snag. The snag clears when the
+// difference falls below snag_length / 2.
 // Stale: no status for stale_after.
 // Time: O(1) per call. Memory: inline, < 200 bytes.
 #pragma once
@@ -41,6 +43,13 @@ struct SpoolConfig {
   rt::Nanos stale_after = 500 * rt::kMillisecond;    // no actuator.Status for this long: stale
   double snag_length = 1.0;             // m
   rt::Nanos snag_time = 2 * rt::kSecond;
+  // A difference that has shrunk by this much since its peak (or since it last shrank so) is the
+  // spool catching up, not a snag: the timer starts again. The model's length steps down by
+  // metres when the string comes off a contact, and a spool reeling in at max_speed while the
+  // drone flies on takes seconds to follow (stope-large seed 25 under --can: a 3.2 m release,
+  // 1.2 m of difference 1.6 s later, a snag, a held spool that could then not close it, and the
+  // mission sent home with 88 % seen).
+  double snag_closing = 0.5;            // m
 };
 
 struct SpoolState {
@@ -88,6 +97,7 @@ class SpoolDriver {
   double rate_ = 0.0;             // filtered dL_model/dt
   rt::Nanos last_observe_ = -1;
   rt::Nanos snag_accum_ = 0;      // time over the snag threshold, on fresh statuses only
+  double snag_ref_ = 0.0;         // |difference| the closing is measured from (see snag_closing)
 };
 
 }  // namespace tape::fi
