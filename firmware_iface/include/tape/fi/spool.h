@@ -18,7 +18,7 @@
 // so a spool catching up with a step of the model is not a snag. The snag clears when the
 // difference falls below snag_length / 2.
 // Stale: no status for stale_after.
-// Time: O(1) per call. Memory: inline, < 200 bytes.
+// Time: O(1) per call. Memory: inline, 248 bytes (x86-64).
 #pragma once
 
 #include <cstdint>
